@@ -1,0 +1,1 @@
+"""Analysis: velocity profiles, viscosity estimators with block errors, theory fits."""

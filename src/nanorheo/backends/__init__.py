@@ -1,0 +1,1 @@
+"""Optional external simulation engines used as reference benchmarks (e.g. LAMMPS)."""

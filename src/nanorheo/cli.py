@@ -1,0 +1,168 @@
+"""Command line: ``nanorheo run | theory | bench | validate``."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+from nanorheo.core.errors import NanorheoError
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="nanorheo", description=__doc__)
+    p.add_argument("--version", action="store_true", help="print the version and exit")
+    sub = p.add_subparsers(dest="command")
+
+    r = sub.add_parser("run", help="run a simulation from a TOML file (or the built-in default)")
+    r.add_argument("config", nargs="?", help="TOML input; omitted: the built-in default")
+    r.add_argument("--out", default=None, help="output directory (default: runs/<config name>)")
+    r.add_argument("--threads", type=int, default=None, help="numba threads")
+    r.add_argument("--quiet", action="store_true", help="no progress bar, summary only")
+    r.add_argument("--checkpoint-every", type=int, default=None, metavar="N",
+                   help="write a checkpoint every N steps (overrides run.checkpoint_every)")
+    r.add_argument("--fresh", action="store_true",
+                   help="ignore an existing checkpoint in --out and start again")
+    r.add_argument("--print-config", action="store_true",
+                   help="print the full validated input as TOML and exit")
+
+    t = sub.add_parser("theory", help="transport theory")
+    tsub = t.add_subparsers(dest="solver", required=True)
+    ts = tsub.add_parser("srd", help="SRD transport coefficients (3D, random grid shift)")
+    ts.add_argument("--M", type=float, default=5.0, help="mean particles per cell")
+    ts.add_argument("--alpha", type=float, default=90.0, help="rotation angle [degrees]")
+    ts.add_argument("--dt", type=float, default=0.1, help="collision time step [tau]")
+    ts.add_argument("--rule", choices=["srd", "random-axis", "lammps"], default="srd",
+                    help="srd/random-axis: angle alpha about a random axis; lammps: fix srd")
+    ts.add_argument("--kT", type=float, default=1.0)
+    ts.add_argument("--mass", type=float, default=1.0)
+    ts.add_argument("--a0", type=float, default=1.0)
+    ts.add_argument("--json", action="store_true")
+
+    b = sub.add_parser("bench", help="throughput benchmarks (JSON), LAMMPS side by side")
+    bsub = b.add_subparsers(dest="solver", required=True)
+    bs = bsub.add_parser("srd", help="pure SRD fluid in a cubic box")
+    bs.add_argument("--cells", type=int, default=40, help="cells per box edge")
+    bs.add_argument("--density", type=float, default=5.0, help="particles per cell M")
+    bs.add_argument("--steps", type=int, default=200)
+    bs.add_argument("--lam", type=float, default=0.1, help="mean free path / a0")
+    bs.add_argument("--threads", type=int, default=None)
+    bs.add_argument("--repeats", type=int, default=3, help="timed repeats (median reported)")
+    bs.add_argument("--no-lammps", action="store_true", help="skip the LAMMPS run")
+    bs.add_argument("--json", action="store_true")
+
+    v = sub.add_parser("validate", help="physics validation suites")
+    vsub = v.add_subparsers(dest="solver", required=True)
+    vs = vsub.add_parser("srd", help="SRD: conservation, Maxwell-Boltzmann, viscosity, ...")
+    vs.add_argument("--threads", type=int, default=None)
+    vs.add_argument("--only", default=None, help="comma-separated check names")
+    vs.add_argument("--json", action="store_true")
+    return p
+
+
+def _cmd_run(args) -> int:
+    from nanorheo.io import config as cfg
+    from nanorheo.studies import srd_shear
+
+    config = cfg.load(args.config) if args.config else cfg.default()
+    if args.print_config:
+        import tomli_w
+
+        print(tomli_w.dumps(config.model_dump(mode="json")), end="")
+        return 0
+    out = Path(args.out) if args.out else Path("runs") / (
+        Path(args.config).stem if args.config else "default")
+    progress = False if args.quiet else None
+    print(f"nanorheo run: {'built-in default' if not args.config else args.config} -> {out}/",
+          file=sys.stderr)
+    try:
+        res = srd_shear.run(config, out, threads=args.threads, progress=progress,
+                            fresh=args.fresh, checkpoint_every=args.checkpoint_every)
+    except KeyboardInterrupt:
+        print(f"\ninterrupted: checkpoint and partial results in {out}/ "
+              "(run the same command again to resume)", file=sys.stderr)
+        return 130
+    _summary(res)
+    return 0
+
+
+def _summary(res: dict) -> None:
+    m, th = res["measured"], res["theory"]
+    print(f"particles {res['particles']}  steps {res['steps']}  wall {res['wall_s']:.1f} s  "
+          f"({res['particle_steps_per_s']:.3g} particle-steps/s, {res['threads']} threads)")
+    if "viscosity" in m:
+        eta, ratio = m["viscosity"], m["viscosity_over_theory"]
+        print(f"viscosity eta = {eta['value']:.5g} ± {eta['stderr']:.2g} {eta['units']}  "
+              f"(theory {th['eta']:.5g}; ratio {ratio['value']:.4f} ± {ratio['stderr']:.4f})")
+        g = m["shear_rate"]
+        print(f"shear rate {g['value']:.4g} ± {g['stderr']:.2g} {g['units']}, "
+              f"{m['blocks']} blocks")
+
+
+def _cmd_theory(args) -> int:
+    from nanorheo.srd import theory
+
+    rule = "lammps" if args.rule == "lammps" else "random-axis"
+    t = theory.transport(args.M, args.dt, alpha=args.alpha, rule=rule, a0=args.a0, kT=args.kT,
+                         mass=args.mass)
+    if args.json:
+        print(json.dumps(t.to_dict(), indent=2))
+        return 0
+    rows = [("rule", t.rule), ("M", t.M), ("alpha [deg]", t.alpha), ("dt", t.dt),
+            ("mean free path / a0", t.mean_free_path), ("nu_kin", t.nu_kin),
+            ("nu_col", t.nu_col), ("nu", t.nu), ("eta_kin", t.eta_kin), ("eta_col", t.eta_col),
+            ("eta", t.eta), ("D (self-diffusion)", t.D), ("Schmidt number", t.Sc),
+            ("mass density", t.density), ("sound speed", t.sound_speed)]
+    for name, value in rows:
+        print(f"{name:22s} {value:.6g}" if isinstance(value, float) else f"{name:22s} {value}")
+    return 0
+
+
+def _cmd_bench(args) -> int:
+    from nanorheo.studies import bench
+
+    res = bench.srd(args.cells, args.density, args.steps, args.lam, args.threads,
+                    args.repeats, lammps=not args.no_lammps)
+    if args.json:
+        print(json.dumps(res, indent=2))
+    else:
+        for k, v in res.items():
+            print(f"{k:28s} {v}")
+    return 0
+
+
+def _cmd_validate(args) -> int:
+    from nanorheo.studies import validate_srd
+
+    only = args.only.split(",") if args.only else None
+    checks = validate_srd.run_all(threads=args.threads, only=only,
+                                  echo=None if args.json else print)
+    if args.json:
+        print(json.dumps([c.to_dict() for c in checks], indent=2))
+    failed = [c for c in checks if not c.passed]
+    print(f"{len(checks) - len(failed)} passed, {len(failed)} failed", file=sys.stderr)
+    return 1 if failed else 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = _parser().parse_args(argv)
+    if args.version:
+        from nanorheo import __version__
+
+        print(__version__)
+        return 0
+    commands = {"run": _cmd_run, "theory": _cmd_theory, "bench": _cmd_bench,
+                "validate": _cmd_validate}
+    if args.command is None:
+        _parser().print_help()
+        return 2
+    try:
+        return commands[args.command](args)
+    except NanorheoError as err:
+        print(f"nanorheo: error: {err}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

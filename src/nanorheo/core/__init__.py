@@ -1,0 +1,1 @@
+"""Core objects shared by every solver: box, particle state, RNG, cell lists, units, errors."""

@@ -1,0 +1,1 @@
+"""Input and output: validated TOML configuration, logs, trajectories, results, checkpoints."""

@@ -1,0 +1,201 @@
+"""TOML input, validated with pydantic; every error is one line naming field, value and range.
+
+A configuration describes one SRD run. All lengths are in units of the cell size a0, masses in
+units of the SRD particle mass m, energies in kT (reduced units of the SRD solver).
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from pathlib import Path
+from typing import Literal
+
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+
+from nanorheo.core.errors import ConfigError
+
+
+class _Section(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+class SystemConfig(_Section):
+    """The SRD fluid: box size in cells, particles per cell, temperature, imposed flow."""
+
+    cells: tuple[int, int, int] = Field((10, 10, 20), description="box edge lengths in cells")
+    a0: float = Field(1.0, gt=0, description="collision cell size (the length unit)")
+    density: float = Field(5.0, ge=2.0, le=100.0, description="mean SRD particles per cell M")
+    kT: float = Field(1.0, gt=0, le=1e6, description="temperature (the energy unit)")
+    mass: float = Field(1.0, gt=0, le=1e6, description="SRD particle mass (the mass unit)")
+    flow: tuple[float, float, float] = Field((0.0, 0.0, 0.0),
+                                             description="uniform flow added to all velocities")
+
+    @model_validator(mode="after")
+    def _cells_positive(self):
+        for axis, n in zip("xyz", self.cells, strict=True):
+            if not 1 <= n <= 4096:
+                raise ConfigError(f"system.cells[{axis}]", n, "must be in 1..4096")
+        return self
+
+
+class SRDConfig(_Section):
+    """Collision rule and time step (through the mean free path)."""
+
+    rule: Literal["random-axis", "lammps"] = "random-axis"
+    alpha: float = Field(90.0, gt=0, le=180, description="rotation angle [degrees]")
+    mean_free_path: float = Field(0.1, gt=0, le=10.0,
+                                  description="lambda/a0 = dt sqrt(kT/m)/a0; sets dt")
+    shift: bool = True
+    thermostat: Literal["none", "mbs", "rescale"] = "none"
+    collision_period: int = Field(1, ge=1, le=1000, description="streaming steps per collision")
+    sort_every: int = Field(20, ge=0, le=10**6, description="collisions between sorts (0: never)")
+
+    @model_validator(mode="after")
+    def _rules(self):
+        if self.rule == "lammps" and self.alpha != 90.0:
+            raise ConfigError("srd.alpha", self.alpha, "must be 90 for rule = 'lammps'")
+        if not self.shift and self.mean_free_path < 0.5:
+            raise ConfigError("srd.shift", self.shift,
+                              "must be true when srd.mean_free_path < 0.5 (Galilean invariance)")
+        return self
+
+
+class ShearConfig(_Section):
+    """Müller-Plathe momentum swaps (flow along x, gradient along z)."""
+
+    method: Literal["muller-plathe", "none"] = "muller-plathe"
+    swap_period: int = Field(10, ge=1, le=10**6, description="steps between swap events")
+    swaps: int = Field(1, ge=1, le=1000, description="pairs swapped per event")
+    slabs: int = Field(20, ge=4, le=4096, description="slabs along z (even)")
+    exclude: int = Field(1, ge=0, le=100, description="slabs next to each swap slab left out "
+                                                      "of the gradient fit")
+
+    @model_validator(mode="after")
+    def _even(self):
+        if self.slabs % 2:
+            raise ConfigError("shear.slabs", self.slabs, "must be even")
+        if self.slabs // 2 - 2 * self.exclude < 3:
+            raise ConfigError("shear.exclude", self.exclude,
+                              f"must leave >= 3 slabs per branch (<= {(self.slabs // 2 - 3) // 2}"
+                              f" for {self.slabs} slabs)")
+        return self
+
+
+class RunConfig(_Section):
+    """Run length, sampling, output and checkpoint intervals (all in steps)."""
+
+    equilibration_steps: int = Field(2000, ge=0, le=10**10)
+    production_steps: int = Field(40000, ge=1, le=10**10)
+    blocks: int = Field(20, ge=2, le=10**5, description="blocks for the statistical error")
+    sample_every: int = Field(10, ge=1, le=10**6, description="steps between profile samples")
+    log_every: int = Field(1000, ge=1, le=10**9)
+    trajectory_every: int = Field(0, ge=0, le=10**9, description="0: no trajectory")
+    trajectory_max_particles: int = Field(10000, ge=1, le=10**9,
+                                          description="particles written per frame (first ids)")
+    checkpoint_every: int = Field(0, ge=0, le=10**9, description="0: only at the end")
+
+    @model_validator(mode="after")
+    def _blocks(self):
+        if self.production_steps % self.blocks:
+            raise ConfigError("run.production_steps", self.production_steps,
+                              f"must be a multiple of run.blocks = {self.blocks}")
+        block = self.production_steps // self.blocks
+        if block % self.sample_every:
+            raise ConfigError("run.sample_every", self.sample_every,
+                              f"must divide the block length {block} steps")
+        return self
+
+
+class Config(_Section):
+    """One SRD simulation."""
+
+    seed: int = Field(1, ge=0, lt=2**63)
+    system: SystemConfig = SystemConfig()
+    srd: SRDConfig = SRDConfig()
+    shear: ShearConfig = ShearConfig()
+    run: RunConfig = RunConfig()
+
+    @model_validator(mode="after")
+    def _geometry(self):
+        nz = self.system.cells[2]
+        if self.shear.method != "none" and self.shear.slabs > 4 * nz:
+            raise ConfigError("shear.slabs", self.shear.slabs,
+                              f"must be <= 4 per cell along z (<= {4 * nz})")
+        return self
+
+    @property
+    def dt(self) -> float:
+        """Streaming time step dt = lambda a0 / sqrt(kT/m) [time]."""
+        s = self.system
+        return self.srd.mean_free_path * s.a0 / math.sqrt(s.kT / s.mass) / \
+            self.srd.collision_period
+
+
+def _allowed_range(loc: tuple) -> str | None:
+    """'must be in (0, 180]' from the Field bounds of the field at ``loc``, if it has any."""
+    model, info = Config, None
+    for part in loc:
+        if not (isinstance(model, type) and issubclass(model, BaseModel)):
+            break
+        info = model.model_fields.get(part)
+        if info is None:
+            return None
+        model = info.annotation
+    if info is None:
+        return None
+    lo = hi = None
+    for m in info.metadata:
+        for attr, bracket in (("gt", "("), ("ge", "[")):
+            if getattr(m, attr, None) is not None:
+                lo = f"{bracket}{getattr(m, attr)}"
+        for attr, bracket in (("lt", ")"), ("le", "]")):
+            if getattr(m, attr, None) is not None:
+                hi = f"{getattr(m, attr)}{bracket}"
+    if lo is None and hi is None:
+        return None
+    return f"must be in {lo or '(-inf'}, {hi or 'inf)'}"
+
+
+def _one_line(err: ValidationError) -> ConfigError:
+    """The first validation error as a ConfigError ``field = value: rule``."""
+    e = err.errors()[0]
+    inner = e.get("ctx", {}).get("error")
+    if isinstance(inner, ConfigError):
+        return inner
+    loc = ".".join(str(p) for p in e["loc"]) or "config"
+    if e["type"] == "extra_forbidden":
+        rule = "unknown key (not in the input schema)"
+    elif e["type"] in ("greater_than", "greater_than_equal", "less_than", "less_than_equal"):
+        rule = _allowed_range(e["loc"]) or e["msg"]
+    else:
+        rule = e["msg"]
+    if len(err.errors()) > 1:
+        rule += f" (and {len(err.errors()) - 1} more errors)"
+    value = e.get("input")
+    return ConfigError(loc, "{...}" if isinstance(value, dict) else value, rule)
+
+
+def parse(data: dict) -> Config:
+    """Validate a dict against the schema; raise a one-line :class:`ConfigError`."""
+    try:
+        return Config.model_validate(data)
+    except ValidationError as err:
+        raise _one_line(err) from None
+
+
+def load(path: str | Path) -> Config:
+    """Read and validate a TOML file; malformed TOML is reported with its line number."""
+    path = Path(path)
+    if not path.is_file():
+        raise ConfigError("config", str(path), "file not found")
+    try:
+        data = tomllib.loads(path.read_text())
+    except tomllib.TOMLDecodeError as err:
+        raise ConfigError("config", str(path), f"malformed TOML: {err}") from None
+    return parse(data)
+
+
+def default() -> Config:
+    """The built-in default: a pure-SRD Müller-Plathe viscosity run (about 2 minutes)."""
+    return Config()

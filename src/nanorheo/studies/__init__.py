@@ -1,0 +1,1 @@
+"""Studies: complete measurements built from the solvers, with their outputs."""

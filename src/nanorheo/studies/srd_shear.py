@@ -1,0 +1,190 @@
+"""One SRD run from a Config: Müller-Plathe viscosity of the pure SRD fluid (or plain SRD).
+
+``run(config, out)`` builds the simulation, resumes from ``out/checkpoint.npz`` when present,
+runs with a progress bar, and writes log.csv, trajectory.gsd, profile.csv, profile.png and
+results.json into ``out``. With ``out=None`` nothing is written and the results are returned.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+import nanorheo
+from nanorheo.analysis.blocks import block_mean
+from nanorheo.analysis.profiles import SlabProfile
+from nanorheo.analysis.viscosity import Measured, MullerPlatheViscosity
+from nanorheo.core.box import Box
+from nanorheo.io import checkpoint
+from nanorheo.io.config import Config
+from nanorheo.io.files import atomic_write_json
+from nanorheo.simulation import Simulation
+from nanorheo.srd import SRDIntegrator, theory
+from nanorheo.srd.build import random_fluid
+from nanorheo.srd.shear import MullerPlathe
+
+
+@dataclass
+class ShearRun:
+    """A built simulation and handles to its measuring operations."""
+
+    config: Config
+    sim: Simulation
+    integrator: SRDIntegrator
+    swapper: MullerPlathe | None
+    profile: SlabProfile | None
+    viscosity: MullerPlatheViscosity | None
+
+    @property
+    def total_steps(self) -> int:
+        r = self.config.run
+        return r.equilibration_steps + r.production_steps
+
+
+def fingerprint(config: Config) -> str:
+    """Hash of everything that determines the trajectory (not output intervals)."""
+    d = config.model_dump(mode="json")
+    for k in ("log_every", "trajectory_every", "trajectory_max_particles", "checkpoint_every"):
+        d["run"].pop(k)
+    return hashlib.sha256(json.dumps(d, sort_keys=True).encode()).hexdigest()[:16]
+
+
+def build(config: Config, threads: int | None = None) -> ShearRun:
+    """Build the state, integrator and operations described by ``config``."""
+    s, c = config.system, config.srd
+    box = Box(*(n * s.a0 for n in s.cells))
+    state = random_fluid(box, s.density, kT=s.kT, mass=s.mass, a0=s.a0, seed=config.seed,
+                         flow=s.flow)
+    sim = Simulation(state, seed=config.seed, threads=threads)
+    integ = SRDIntegrator(dt=config.dt, a0=s.a0, rule=c.rule, alpha=c.alpha, shift=c.shift,
+                          thermostat=c.thermostat, kT=s.kT, collision_period=c.collision_period,
+                          sort_every=c.sort_every)
+    sim.operations.integrator = integ
+    swapper = profile = visc = None
+    if config.shear.method == "muller-plathe":
+        sh, r = config.shear, config.run
+        swapper = MullerPlathe(sh.swap_period, sh.swaps, sh.slabs)
+        profile = SlabProfile(sh.slabs, r.sample_every, r.equilibration_steps,
+                              r.production_steps // r.blocks)
+        visc = MullerPlatheViscosity(swapper, profile, exclude=sh.exclude)
+        sim.operations.updaters.append(swapper)
+        sim.operations.computes += [profile, visc]
+    return ShearRun(config, sim, integ, swapper, profile, visc)
+
+
+def srd_theory(config: Config) -> theory.SRDTransport:
+    s, c = config.system, config.srd
+    return theory.transport(s.density, config.dt * c.collision_period, alpha=c.alpha,
+                            rule=c.rule, a0=s.a0, kT=s.kT, mass=s.mass)
+
+
+def results(job: ShearRun, status: str = "complete") -> dict:
+    """Every measured quantity (value, stderr, units) plus inputs, version, seed, wall time."""
+    sim, cfg = job.sim, job.config
+    th = srd_theory(cfg)
+    out = {
+        "status": status,
+        "nanorheo_version": nanorheo.__version__,
+        "seed": sim.seed,
+        "threads": sim.threads,
+        "wall_s": sim.wall_time,
+        "steps": sim.timestep,
+        "particles": sim.state.N,
+        "particle_steps_per_s": sim.state.N * sim.timestep / max(sim.wall_time, 1e-12),
+        "dt": cfg.dt,
+        "inputs": cfg.model_dump(mode="json"),
+        "theory": th.to_dict(),
+        "measured": {
+            "kT_final": {"value": sim.state.temperature(), "stderr": None, "units": "kT"},
+        },
+    }
+    if job.viscosity is not None and len(job.viscosity.flux) >= 2:
+        v = job.viscosity
+        eta = v.viscosity()
+        rate = Measured(*_mean_err(v.shear_rate), "1/tau")
+        flux = Measured(*_mean_err(v.flux), "m/(a0 tau^2)")
+        out["measured"].update({
+            "viscosity": eta.to_dict(),
+            "shear_rate": rate.to_dict(),
+            "momentum_flux": flux.to_dict(),
+            "viscosity_over_theory": {"value": eta.value / th.eta, "stderr": eta.stderr / th.eta,
+                                      "units": ""},
+            "blocks": len(v.flux),
+        })
+        out["swaps"] = {"events": job.swapper.events, "missed": job.swapper.missed}
+    return out
+
+
+def _mean_err(x) -> tuple[float, float]:
+    return block_mean(np.asarray(x))
+
+
+def write_outputs(job: ShearRun, out: Path, res: dict) -> None:
+    """profile.csv, profile.png and results.json (atomic)."""
+    from nanorheo.analysis.plots import profile_plot
+    from nanorheo.io.table import write_table
+
+    if job.profile is not None and job.profile.blocks:
+        z = job.profile.centers
+        v, err = job.profile.mean_profile()
+        write_table(out / "profile.csv", {"z": z, "v_x": v, "stderr": err})
+        n, h, ex = len(v), len(v) // 2, job.config.shear.exclude
+        lines = []
+        for idx in (np.arange(1 + ex, h - ex), np.arange(h + 1 + ex, n - ex)):
+            p = np.polyfit(z[idx], v[idx], 1)
+            lines.append((z[idx], np.polyval(p, z[idx])))
+        m = res["measured"].get("viscosity")
+        title = (f"eta = {m['value']:.4g} ± {m['stderr']:.2g} (theory {res['theory']['eta']:.4g})"
+                 if m else "velocity profile")
+        profile_plot(out / "profile.png", z, v, err, title, lines)
+    atomic_write_json(out / "results.json", res)
+
+
+def run(config: Config, out: str | Path | None = None, threads: int | None = None,
+        progress: bool | None = None, fresh: bool = False,
+        checkpoint_every: int | None = None) -> dict:
+    """Run the measurement; resume from ``out/checkpoint.npz`` unless ``fresh``."""
+    from nanorheo.io.gsd import GSDWriter
+    from nanorheo.io.table import LogWriter
+
+    job = build(config, threads)
+    sim, r = job.sim, config.run
+    fp = fingerprint(config)
+    if out is not None:
+        out = Path(out)
+        out.mkdir(parents=True, exist_ok=True)
+        ckpt = out / "checkpoint.npz"
+        if ckpt.exists() and not fresh:
+            checkpoint.load(ckpt, sim, fp)
+        sim.operations.writers.append(LogWriter(out / "log.csv", r.log_every, job.swapper))
+        if r.trajectory_every:
+            sim.operations.writers.append(GSDWriter(out / "trajectory.gsd", r.trajectory_every,
+                                                    r.trajectory_max_particles))
+        every = r.checkpoint_every if checkpoint_every is None else checkpoint_every
+        if every:
+            sim.operations.writers.append(checkpoint.CheckpointWriter(ckpt, every, fp))
+    remaining = job.total_steps - sim.timestep
+    status = "complete"
+    try:
+        sim.run(max(remaining, 0), progress=progress, description="SRD shear")
+    except KeyboardInterrupt:
+        status = "interrupted"
+        raise
+    except Exception:
+        status = "failed"
+        raise
+    finally:
+        res = results(job, status)
+        if out is not None:
+            if status != "failed":
+                checkpoint.save(out / "checkpoint.npz", sim, fp)
+            write_outputs(job, out, res)
+            for w in sim.operations.writers:
+                if hasattr(w, "close"):
+                    w.close()
+    return res
+

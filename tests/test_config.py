@@ -1,0 +1,107 @@
+"""Every field of the input schema rejects bad values with a one-line, field-naming message."""
+
+import pytest
+
+from nanorheo.io import config as cfg
+from nanorheo.io.config import Config, ConfigError
+
+# (dotted field, bad value, text the message must contain)
+BAD = [
+    ("seed", -1, "must be in [0, "),
+    ("system.cells", [10, 0, 20], "system.cells[y] = 0: must be in 1..4096"),
+    ("system.a0", 0.0, "must be in (0, inf)"),
+    ("system.density", 1.0, "must be in [2.0, 100.0]"),
+    ("system.kT", -1.0, "must be in (0, 1000000.0]"),
+    ("system.mass", 0.0, "must be in (0, 1000000.0]"),
+    ("system.flow", [1.0, 2.0], "system.flow"),
+    ("srd.rule", "bogus", "'random-axis' or 'lammps'"),
+    ("srd.alpha", 270.0, "must be in (0, 180]"),
+    ("srd.mean_free_path", 0.0, "must be in (0, 10.0]"),
+    ("srd.shift", "sometimes", "valid boolean"),
+    ("srd.thermostat", "nose", "'none', 'mbs' or 'rescale'"),
+    ("srd.collision_period", 0, "must be in [1, 1000]"),
+    ("srd.sort_every", -1, "must be in [0, 1000000]"),
+    ("shear.method", "lees", "'muller-plathe' or 'none'"),
+    ("shear.swap_period", 0, "must be in [1, 1000000]"),
+    ("shear.swaps", 0, "must be in [1, 1000]"),
+    ("shear.slabs", 21, "shear.slabs = 21: must be even"),
+    ("shear.exclude", 4, "must leave >= 3 slabs per branch"),
+    ("run.equilibration_steps", -5, "must be in [0, "),
+    ("run.production_steps", 0, "must be in [1, "),
+    ("run.blocks", 1, "must be in [2, 100000]"),
+    ("run.sample_every", 0, "must be in [1, 1000000]"),
+    ("run.log_every", 0, "must be in [1, "),
+    ("run.trajectory_every", -1, "must be in [0, "),
+    ("run.trajectory_max_particles", 0, "must be in [1, "),
+    ("run.checkpoint_every", -1, "must be in [0, "),
+]
+
+
+def _nested(dotted: str, value) -> dict:
+    parts = dotted.split(".")
+    d: dict = {parts[-1]: value}
+    for p in reversed(parts[:-1]):
+        d = {p: d}
+    return d
+
+
+@pytest.mark.parametrize("field,value,expected", BAD, ids=[b[0] for b in BAD])
+def test_each_field_rejects_bad_value(field, value, expected):
+    with pytest.raises(ConfigError) as err:
+        cfg.parse(_nested(field, value))
+    msg = str(err.value)
+    assert "\n" not in msg
+    assert msg.startswith(field.split("[")[0]), msg
+    assert expected in msg, msg
+
+
+def test_every_schema_field_has_a_rejection_test():
+    fields = {name for name in Config.model_fields if name not in
+              ("system", "srd", "shear", "run")}
+    for section in ("system", "srd", "shear", "run"):
+        model = Config.model_fields[section].annotation
+        fields |= {f"{section}.{name}" for name in model.model_fields}
+    assert fields == {b[0] for b in BAD}
+
+
+@pytest.mark.parametrize("data,field", [
+    ({"bogus": 1}, "bogus"),
+    ({"srd": {"alhpa": 90}}, "srd.alhpa"),
+    ({"run": {"steps": 10}}, "run.steps"),
+])
+def test_unknown_keys_rejected(data, field):
+    with pytest.raises(ConfigError, match=rf"^{field} = .*unknown key"):
+        cfg.parse(data)
+
+
+def test_cross_field_rules():
+    with pytest.raises(ConfigError, match=r"srd.shift = False: must be true when"):
+        cfg.parse({"srd": {"shift": False, "mean_free_path": 0.2}})
+    assert cfg.parse({"srd": {"shift": False, "mean_free_path": 0.6}}).srd.shift is False
+    with pytest.raises(ConfigError, match=r"srd.alpha = 120.0: must be 90 for rule = 'lammps'"):
+        cfg.parse({"srd": {"rule": "lammps", "alpha": 120.0}})
+    with pytest.raises(ConfigError, match=r"run.production_steps = 1001: must be a multiple"):
+        cfg.parse({"run": {"production_steps": 1001}})
+    with pytest.raises(ConfigError, match=r"run.sample_every = 7: must divide the block"):
+        cfg.parse({"run": {"production_steps": 2000, "blocks": 10, "sample_every": 7}})
+    with pytest.raises(ConfigError, match=r"shear.slabs = 100: must be <= 4 per cell"):
+        cfg.parse({"system": {"cells": [4, 4, 20]}, "shear": {"slabs": 100, "exclude": 0}})
+
+
+def test_malformed_toml_reports_line(tmp_path):
+    p = tmp_path / "bad.toml"
+    p.write_text("seed = 1\n[srd]\nalpha = = 90\n")
+    with pytest.raises(ConfigError, match=r"malformed TOML: .*line 3"):
+        cfg.load(p)
+
+
+def test_missing_file(tmp_path):
+    with pytest.raises(ConfigError, match="file not found"):
+        cfg.load(tmp_path / "nope.toml")
+
+
+def test_dt_from_mean_free_path():
+    c = cfg.parse({"system": {"kT": 4.0, "mass": 1.0, "a0": 2.0},
+                   "srd": {"mean_free_path": 0.5, "collision_period": 5}})
+    # lambda = dt_srd sqrt(kT/m) = 0.5 a0 = 1.0 -> dt_srd = 0.5; streaming dt = dt_srd / 5
+    assert c.dt == pytest.approx(0.1)
