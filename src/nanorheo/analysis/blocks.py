@@ -24,3 +24,21 @@ def jackknife_ratio(num: np.ndarray, den: np.ndarray) -> tuple[float, float]:
     loo = (num.sum() - num) / (den.sum() - den)
     err = np.sqrt((n - 1) / n * ((loo - loo.mean()) ** 2).sum())
     return float(est), float(err)
+
+
+def blocked_jackknife_ratio(num: np.ndarray, den: np.ndarray,
+                            min_blocks: int = 5) -> tuple[float, float]:
+    """:func:`jackknife_ratio` with a blocking analysis against correlated blocks.
+
+    Adjacent blocks are merged pairwise (Flyvbjerg & Petersen 1989) while at least
+    ``min_blocks`` remain; the error is the largest of the levels' estimates, which guards
+    against blocks shorter than the correlation time (conservative when they are not).
+    """
+    num, den = np.asarray(num, dtype=np.float64), np.asarray(den, dtype=np.float64)
+    est, err = jackknife_ratio(num, den)
+    while len(num) // 2 >= min_blocks:
+        m = len(num) // 2 * 2
+        num = num[:m].reshape(-1, 2).mean(axis=1)
+        den = den[:m].reshape(-1, 2).mean(axis=1)
+        err = max(err, jackknife_ratio(num, den)[1])
+    return est, err

@@ -6,7 +6,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from nanorheo.analysis.blocks import jackknife_ratio
+from nanorheo.analysis.blocks import blocked_jackknife_ratio
 from nanorheo.analysis.profiles import SlabProfile
 from nanorheo.operation import Operation
 from nanorheo.trigger import On
@@ -47,7 +47,8 @@ class Measured:
 class MullerPlatheViscosity(Operation):
     """Records, per profile block, the swapped momentum and the shear rate.
 
-    eta = <j> / <gamma_dot> with j = dP / (2 A t_block), jackknife error over blocks.
+    eta = <j> / <gamma_dot> with j = dP / (2 A t_block); jackknife error over blocks, with a
+    blocking analysis (:func:`blocked_jackknife_ratio`) so correlated blocks do not understate it.
     """
 
     name = "mp_viscosity"
@@ -76,7 +77,7 @@ class MullerPlatheViscosity(Operation):
                                                 self.exclude))
 
     def viscosity(self) -> Measured:
-        eta, err = jackknife_ratio(np.array(self.flux), np.array(self.shear_rate))
+        eta, err = blocked_jackknife_ratio(np.array(self.flux), np.array(self.shear_rate))
         return Measured(eta, err, "m/(a0 tau)")
 
     def state_dict(self) -> dict:

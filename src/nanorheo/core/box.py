@@ -48,8 +48,10 @@ class Box:
         L = self.lengths
         shift = np.floor(positions / L)
         positions -= shift * L
-        # floating point can leave x == L after subtracting; fold that onto 0
-        positions[positions >= L] -= np.broadcast_to(L, positions.shape)[positions >= L]
+        # a tiny negative x rounds to x + L == L: fold that onto 0, one image up
+        edge = positions >= L
+        positions[edge] = 0.0
+        shift += edge
         if images is not None:
             images += shift.astype(images.dtype)
 

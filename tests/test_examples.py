@@ -1,0 +1,29 @@
+"""Every shipped example loads and runs (shortened)."""
+
+from pathlib import Path
+
+import pytest
+
+from nanorheo.io import config as cfg
+from nanorheo.studies import srd_shear
+
+EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
+
+
+@pytest.mark.parametrize("path", sorted(EXAMPLES.glob("*.toml")), ids=lambda p: p.name)
+def test_toml_example_runs(path):
+    config = cfg.load(path)
+    short = cfg.parse({**config.model_dump(mode="json"),
+                       "run": {"equilibration_steps": 50, "production_steps": 200,
+                               "blocks": 2}})
+    res = srd_shear.run(short, None, progress=False)
+    assert res["steps"] == 250 and res["measured"]["viscosity"]["value"] > 0
+
+
+def test_python_example_runs(capsys):
+    """The Python example, with its run length cut down."""
+    src = (EXAMPLES / "srd_viscosity.py").read_text()
+    assert "STEPS_EQ, STEPS = 2000, 20000" in src
+    code = src.replace("STEPS_EQ, STEPS = 2000, 20000", "STEPS_EQ, STEPS = 100, 1000")
+    exec(compile(code, str(EXAMPLES / "srd_viscosity.py"), "exec"), {"__name__": "__main__"})
+    assert "(theory 2.4959)" in capsys.readouterr().out

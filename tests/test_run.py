@@ -1,0 +1,159 @@
+"""End-to-end: `nanorheo run` outputs, resume after interruption, CLI errors."""
+
+import csv
+import json
+
+import gsd.hoomd
+import numpy as np
+import pytest
+
+from nanorheo import cli
+from nanorheo.io import checkpoint
+from nanorheo.io import config as cfg
+from nanorheo.operation import Operation
+from nanorheo.studies import srd_shear
+
+TINY = """
+seed = 3
+[system]
+cells = [6, 6, 12]
+[shear]
+slabs = 12
+swap_period = 2
+[run]
+equilibration_steps = 200
+production_steps = 800
+blocks = 4
+log_every = 100
+trajectory_every = 250
+trajectory_max_particles = 100
+"""
+
+
+@pytest.fixture
+def tiny(tmp_path):
+    p = tmp_path / "tiny.toml"
+    p.write_text(TINY)
+    return p
+
+
+def test_run_writes_all_outputs(tiny, tmp_path, capsys):
+    out = tmp_path / "out"
+    assert cli.main(["run", str(tiny), "--out", str(out), "--quiet"]) == 0
+    res = json.loads((out / "results.json").read_text())
+    assert res["status"] == "complete"
+    assert res["steps"] == 1000 and res["seed"] == 3 and res["threads"] >= 1
+    assert res["inputs"]["system"]["cells"] == [6, 6, 12]
+    assert res["nanorheo_version"] and res["wall_s"] > 0
+    for key in ("viscosity", "shear_rate", "momentum_flux", "viscosity_over_theory"):
+        q = res["measured"][key]
+        assert set(q) == {"value", "stderr", "units"} and q["stderr"] > 0
+    # the tiny run is short but must still be within 5 sigma + 10 % of theory
+    r = res["measured"]["viscosity_over_theory"]
+    assert abs(r["value"] - 1) < 5 * r["stderr"] + 0.1
+    rows = list(csv.DictReader((out / "log.csv").open()))
+    assert [int(r["step"]) for r in rows] == list(range(100, 1001, 100))
+    assert all(abs(float(r["px"])) < 1e-9 for r in rows)  # swaps and collisions conserve P
+    prof = np.loadtxt(out / "profile.csv", delimiter=",", skiprows=1)
+    assert prof.shape == (12, 3)
+    assert (out / "profile.png").stat().st_size > 1000
+    with gsd.hoomd.open(out / "trajectory.gsd") as traj:
+        assert [f.configuration.step for f in traj] == [250, 500, 750, 1000]
+        assert traj[0].particles.N == 100
+    assert "viscosity eta =" in capsys.readouterr().out
+
+
+class _Interrupt(Operation):
+    name = "interrupt"
+
+    def __init__(self, at):
+        super().__init__(at)
+        self.at = at
+
+    def act(self, sim, timestep):
+        raise KeyboardInterrupt
+
+
+def test_interrupt_then_resume_is_bit_identical(tiny, tmp_path, monkeypatch):
+    config = cfg.load(tiny)
+    straight = srd_shear.run(config, tmp_path / "straight", progress=False)
+
+    build = srd_shear.build
+
+    def build_with_interrupt(*args, **kwargs):
+        job = build(*args, **kwargs)
+        job.sim.operations.writers.append(_Interrupt(610))
+        return job
+
+    monkeypatch.setattr(srd_shear, "build", build_with_interrupt)
+    out = tmp_path / "resumed"
+    with pytest.raises(KeyboardInterrupt):
+        srd_shear.run(config, out, progress=False)
+    partial = json.loads((out / "results.json").read_text())
+    assert partial["status"] == "interrupted" and partial["steps"] == 610
+    with np.load(out / "checkpoint.npz") as ck:
+        assert int(ck["timestep"]) == 610
+    monkeypatch.setattr(srd_shear, "build", build)
+    resumed = srd_shear.run(config, out, progress=False)
+    assert resumed["steps"] == 1000
+    assert resumed["measured"]["viscosity"] == straight["measured"]["viscosity"]
+    rows = list(csv.DictReader((out / "log.csv").open()))
+    assert [int(r["step"]) for r in rows] == list(range(100, 1001, 100))  # no duplicates
+    assert [r["kinetic_energy"] for r in rows] == [
+        r["kinetic_energy"] for r in csv.DictReader((tmp_path / "straight" / "log.csv").open())]
+    with gsd.hoomd.open(out / "trajectory.gsd") as traj:
+        assert [f.configuration.step for f in traj] == [250, 500, 750, 1000]
+
+
+def test_checkpoint_of_other_config_is_refused(tiny, tmp_path):
+    config = cfg.load(tiny)
+    srd_shear.run(config, tmp_path, progress=False)
+    other = cfg.parse({**config.model_dump(mode="json"), "seed": 4})
+    with pytest.raises(cfg.ConfigError, match="different configuration; use --fresh"):
+        srd_shear.run(other, tmp_path, progress=False)
+    assert srd_shear.run(other, tmp_path, progress=False, fresh=True)["seed"] == 4
+
+
+def test_checkpoint_write_is_atomic(tiny, tmp_path, monkeypatch):
+    job = srd_shear.build(cfg.load(tiny))
+    job.sim.run(10, progress=False)
+    path = tmp_path / "ck.npz"
+    checkpoint.save(path, job.sim)
+    before = path.read_bytes()
+
+    def boom(*a, **k):
+        raise OSError("disk full")
+
+    monkeypatch.setattr("nanorheo.io.files.os.replace", boom)
+    job.sim.run(10, progress=False)
+    with pytest.raises(OSError):
+        checkpoint.save(path, job.sim)
+    assert path.read_bytes() == before
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["ck.npz", "tiny.toml"]  # no temp file
+
+
+def test_cli_errors_are_one_line(tmp_path, capsys):
+    bad = tmp_path / "bad.toml"
+    bad.write_text("[srd]\nalpha = 500\n")
+    assert cli.main(["run", str(bad), "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err[-1] == "nanorheo: error: srd.alpha = 500: must be in (0, 180]"
+    bad.write_text("[srd\n")
+    assert cli.main(["run", str(bad)]) == 2
+    assert "line 1" in capsys.readouterr().err
+
+
+def test_theory_cli_json(capsys):
+    assert cli.main(["theory", "srd", "--M", "5", "--alpha", "90", "--dt", "0.1", "--json"]) == 0
+    t = json.loads(capsys.readouterr().out)
+    assert t["rule"] == "random-axis" and t["eta"] == pytest.approx(2.4959, abs=1e-4)
+    assert cli.main(["theory", "srd", "--dt", "0.6", "--rule", "lammps"]) == 0
+    assert "lammps" in capsys.readouterr().out
+
+
+def test_print_config_roundtrip(tmp_path, capsys):
+    assert cli.main(["run", "--print-config"]) == 0
+    text = capsys.readouterr().out
+    p = tmp_path / "default.toml"
+    p.write_text(text)
+    assert cfg.load(p) == cfg.default()

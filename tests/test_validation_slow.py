@@ -1,0 +1,31 @@
+"""The full physics validation of the SRD solver (``nanorheo validate srd``), as slow tests.
+
+Run with ``python -m pytest -m slow``; each check states its own tolerance (see
+nanorheo.studies.validate_srd) and the figures go into docs/srd.md.
+"""
+
+import pytest
+
+from nanorheo.studies import validate_srd
+
+SLOW = ["viscosity-random-0.1", "viscosity-random-1.0", "viscosity-lammps-0.6",
+        "flux-linearity", "galilean-invariance"]
+FAST = ["conservation", "conservation-lammps", "maxwell-boltzmann", "threads-bit-identical",
+        "restart-bit-identical"]
+
+
+@pytest.mark.parametrize("name", FAST)
+def test_fast_check(name):
+    check = validate_srd.checks()[name]()
+    assert check.passed, check.line()
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", SLOW)
+def test_slow_check(name):
+    check = validate_srd.checks()[name]()
+    assert check.passed, check.line()
+
+
+def test_every_check_is_in_a_test():
+    assert set(validate_srd.checks()) == set(FAST) | set(SLOW)
