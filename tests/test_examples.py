@@ -27,3 +27,7 @@ def test_python_example_runs(capsys):
     code = src.replace("STEPS_EQ, STEPS = 2000, 20000", "STEPS_EQ, STEPS = 100, 1000")
     exec(compile(code, str(EXAMPLES / "srd_viscosity.py"), "exec"), {"__name__": "__main__"})
     assert "(theory 2.4959)" in capsys.readouterr().out
+
+
+def test_default_example_is_the_builtin_default():
+    assert cfg.load(EXAMPLES / "srd_viscosity.toml") == cfg.default()

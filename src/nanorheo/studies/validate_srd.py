@@ -44,17 +44,18 @@ class Check:
 
 
 # Müller-Plathe runs: box 10 x 10 x 20 cells, M = 5; swap rates chosen per mean free path so
-# the shear rate is ~0.03-0.05 / tau (linear regime) and 2 sigma < 2 % in < 20 s.
+# the shear rate is ~0.03-0.05 / tau (linear regime). Run lengths: 2 sigma < 2 % with margin;
+# the error bars were checked against the spread over 5 seeds (docs/srd.md).
 VISCOSITY_CASES = {
     "viscosity-random-0.1": {"srd": {"mean_free_path": 0.1},
                              "shear": {"swap_period": 2},
-                             "run": {"production_steps": 40000}},
+                             "run": {"equilibration_steps": 5000, "production_steps": 100000}},
     "viscosity-random-1.0": {"srd": {"mean_free_path": 1.0},
                              "shear": {"swap_period": 1, "swaps": 4},
-                             "run": {"production_steps": 20000}},
+                             "run": {"production_steps": 40000}},
     "viscosity-lammps-0.6": {"srd": {"mean_free_path": 0.6, "rule": "lammps"},
                              "shear": {"swap_period": 1, "swaps": 2},
-                             "run": {"production_steps": 20000}},
+                             "run": {"production_steps": 40000}},
 }
 
 
@@ -149,7 +150,8 @@ def flux_linearity(threads: int | None = None, periods=(1, 2, 4, 8, 16)) -> Chec
     rates, fluxes = [], []
     for p in periods:
         config = cfg.parse(_merge(VISCOSITY_CASES["viscosity-random-0.1"],
-                                  {"shear": {"swap_period": p}, "run": {"production_steps": 20000}}))
+                                  {"shear": {"swap_period": p},
+                                   "run": {"production_steps": 40000}}))
         res = srd_shear.run(config, None, threads=threads, progress=False)
         rates.append(res["measured"]["shear_rate"]["value"])
         fluxes.append(res["measured"]["momentum_flux"]["value"])
