@@ -4,27 +4,43 @@ import numpy as np
 from numba import njit, prange
 
 
-@njit(cache=True, inline="always")
-def cell_of(x, y, z, shift, inv_a0, nx, ny, nz):
-    """Flat cell index (x fastest) of a wrapped position in a grid shifted by ``shift``.
+def wrap_tables(shape) -> np.ndarray:
+    """Lookup tables (3, max(shape) + 2) int32 for :func:`bin_index`.
 
-    Needs x in [0, L) and |shift| <= a0 so that (x - shift)/a0 > -1: then floor(t) is the
-    truncation int(t + 1) - 1, which is cheaper than a floor call.
+    ``tab[d, j]`` = ((j - 1) mod n_d) * stride_d with strides (1, nx, nx ny), for j = 0..n_d + 1:
+    the flat-index contribution of the (possibly out-of-range by one) cell coordinate j - 1.
     """
-    kx = int((x - shift[0]) * inv_a0 + 1.0) - 1
-    ky = int((y - shift[1]) * inv_a0 + 1.0) - 1
-    kz = int((z - shift[2]) * inv_a0 + 1.0) - 1
-    kx = kx + nx if kx < 0 else (kx - nx if kx >= nx else kx)
-    ky = ky + ny if ky < 0 else (ky - ny if ky >= ny else ky)
-    kz = kz + nz if kz < 0 else (kz - nz if kz >= nz else kz)
-    return (kz * ny + ky) * nx + kx
+    nx, ny, nz = shape
+    tab = np.zeros((3, max(shape) + 2), dtype=np.int32)
+    for d, (n, stride) in enumerate(((nx, 1), (ny, nx), (nz, nx * ny))):
+        j = np.arange(n + 2)
+        tab[d, :n + 2] = ((j - 1) % n) * stride
+    return tab
+
+
+def bin_offsets(shift, a0: float) -> tuple[float, float, float]:
+    """Offsets (ox, oy, oz) of :func:`bin_index` for a grid shifted by ``shift`` [length]."""
+    return tuple(1.0 - float(s) / a0 for s in shift)
+
+
+@njit(cache=True)
+def bin_index(px, py, pz, inv_a0, ox, oy, oz, tab):
+    """Flat cell index (x fastest) of a wrapped position in the shifted grid.
+
+    With o = 1 - shift/a0 and |shift| <= a0 (so x/a0 + o >= 0 for x in [0, L)), ``int(x/a0 + o)``
+    = floor + 1 of the shifted cell coordinate (x - shift)/a0, in 0..n+1; ``tab``
+    (:func:`wrap_tables`) folds it periodically and scales it by the axis stride. Compiled
+    without fastmath (no FMA contraction) so that every kernel computes bit-identical cells.
+    """
+    return (tab[0, int(px * inv_a0 + ox)] + tab[1, int(py * inv_a0 + oy)]
+            + tab[2, int(pz * inv_a0 + oz)])
 
 
 @njit(parallel=True, cache=True)
-def bin_particles(x, shift, inv_a0, nx, ny, nz, cell):
-    """cell[i] = flat cell index of particle i in the shifted grid."""
+def bin_cells(x, inv_a0, ox, oy, oz, tab, cell):
+    """cell[i] = :func:`bin_index` of particle i (positions wrapped into the box)."""
     for i in prange(x.shape[0]):
-        cell[i] = cell_of(x[i, 0], x[i, 1], x[i, 2], shift, inv_a0, nx, ny, nz)
+        cell[i] = bin_index(x[i, 0], x[i, 1], x[i, 2], inv_a0, ox, oy, oz, tab)
 
 
 @njit(parallel=True, cache=True)
@@ -62,12 +78,27 @@ def counting_sort(cell, ncells, chunk_counts, start, order):
 
 @njit(parallel=True, cache=True)
 def gather_rows(src, order, dst):
-    """dst[k] = src[order[k]] for (N, 3) arrays (a parallel permutation)."""
+    """dst[k] = src[order[k]] for (N, 3) arrays of any dtype (a parallel permutation)."""
     for k in prange(order.shape[0]):
         i = order[k]
         dst[k, 0] = src[i, 0]
         dst[k, 1] = src[i, 1]
         dst[k, 2] = src[i, 2]
+
+
+@njit(parallel=True, cache=True)
+def fill_sorted_cells(start, cell):
+    """cell[k] = c for start[c] <= k < start[c + 1]: the cell array after sorting by cell."""
+    for c in prange(start.shape[0] - 1):
+        for k in range(start[c], start[c + 1]):
+            cell[k] = c
+
+
+@njit(parallel=True, cache=True)
+def gather(src, order, dst):
+    """dst[k] = src[order[k]] for 1-D arrays (a parallel permutation)."""
+    for k in prange(order.shape[0]):
+        dst[k] = src[order[k]]
 
 
 def new_chunk_counts(nthreads: int, ncells: int) -> np.ndarray:

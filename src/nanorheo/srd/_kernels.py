@@ -1,8 +1,12 @@
 """numba kernels of the SRD solvent: streaming, binning and the cell collision.
 
 All kernels take arrays and scalars only. Randomness comes from ``nanorheo.core.rng`` keyed by
-(seed, step, stream) and indexed by cell, so results do not depend on the thread count or on the
-order of particles in memory (the cell sums run in index order over a stable counting sort).
+(seed, step, stream) and indexed by cell; cell sums run over a fixed split of the particles into
+chunks (see ``SUM_CHUNKS``), so results do not depend on the thread count.
+
+References: Malevanets & Kapral, J. Chem. Phys. 110, 8605 (1999) (SRD); Ihle & Kroll, PRE 63,
+020201 (2001) (random grid shift); Gompper, Ihle, Kroll & Winkler, Adv. Polym. Sci. 221, 1
+(2009) (review).
 """
 
 import math
@@ -10,7 +14,7 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from nanorheo.core._kernels import cell_of
+from nanorheo.core._kernels import bin_index
 from nanorheo.core.rng import gamma, random_bits
 
 _S33 = np.uint64(33)
@@ -39,28 +43,6 @@ def _wrap(xn, L):
     return xn, 0
 
 
-@njit(cache=True, inline="always")
-def _stream_one(x, v, img, i, dt, lx, ly, lz, sx, sy, sz, inv_a0, nx, ny, nz):
-    """Stream particle i by dt (wrap, images) and return its cell in the shifted grid."""
-    px, dx = _wrap(x[i, 0] + v[i, 0] * dt, lx)
-    py, dy = _wrap(x[i, 1] + v[i, 1] * dt, ly)
-    pz, dz = _wrap(x[i, 2] + v[i, 2] * dt, lz)
-    x[i, 0] = px
-    x[i, 1] = py
-    x[i, 2] = pz
-    if dx != 0 or dy != 0 or dz != 0:
-        img[i, 0] += dx
-        img[i, 1] += dy
-        img[i, 2] += dz
-    kx = int((px - sx) * inv_a0 + 1.0) - 1
-    ky = int((py - sy) * inv_a0 + 1.0) - 1
-    kz = int((pz - sz) * inv_a0 + 1.0) - 1
-    kx = kx + nx if kx < 0 else (kx - nx if kx >= nx else kx)
-    ky = ky + ny if ky < 0 else (ky - ny if ky >= ny else ky)
-    kz = kz + nz if kz < 0 else (kz - nz if kz >= nz else kz)
-    return (kz * ny + ky) * nx + kx
-
-
 @njit(parallel=True, cache=True)
 def stream(x, v, img, dt, L):
     """Ballistic streaming x += v dt with periodic wrap and image counting."""
@@ -70,18 +52,6 @@ def stream(x, v, img, dt, L):
             x[i, d] = xn
             if di != 0:
                 img[i, d] += di
-
-
-@njit(parallel=True, cache=True)
-def stream_and_bin(x, v, img, dt, L, shift, inv_a0, nx, ny, nz, cell):
-    """Stream (as :func:`stream`) and store each particle's cell in the shifted grid."""
-    for i in prange(x.shape[0]):
-        for d in range(3):
-            xn, di = _wrap(x[i, d] + v[i, d] * dt, L[d])
-            x[i, d] = xn
-            if di != 0:
-                img[i, d] += di
-        cell[i] = cell_of(x[i, 0], x[i, 1], x[i, 2], shift, inv_a0, nx, ny, nz)
 
 
 @njit(cache=True, inline="always")
@@ -103,10 +73,8 @@ def rotation_matrix(key, c, rule, cos_a, sin_a):
         sign_bit = np.uint64(0)
         while sq >= 1.0:
             bits = random_bits(key, c, draw)
-            p = np.float64(bits >> _S33) * _TWO_M30 - 1.0
-            q = np.float64((bits >> _S2) & _MASK31) * _TWO_M30 - 1.0
+            p, q, sq = _disc_point(bits)
             sign_bit = bits & _ONE
-            sq = p * p + q * q
             draw += 1
         r = 2.0 * math.sqrt(1.0 - sq)
         n0, n1, n2 = p * r, q * r, 1.0 - 2.0 * sq
@@ -127,72 +95,292 @@ def rotation_matrix(key, c, rule, cos_a, sin_a):
     return (0.0, -s, 0.0, s, 0.0, 0.0, 0.0, 0.0, 1.0)
 
 
+# ---------------------------------------------------------------------------------------------
+# Sort-free SRD collision (the integrator's path). Per collision:
+#   1. cell_sums: each particle adds (v, 1) to its cell's row of its chunk's partial sums;
+#   2. cell_rotations: per cell, mean velocity u_c and random rotation R_c into ``data``
+#      (thermostats: cell_energy_sums + cell_thermostat fold the factor f_c into R_c);
+#   3. rotate_stream_bin: v <- u_c + R_c (v - u_c), x <- x + v dt, cell <- next collision's.
+# The particles are split into SUM_CHUNKS fixed contiguous index ranges, each summed in index
+# order into its own partial array, and the partials are added in chunk order: the floating-point
+# sums are therefore the same for any thread count (the split does not depend on it). They do
+# depend on the particle order in memory, which is part of the saved state (restarts).
+# ---------------------------------------------------------------------------------------------
+
+#: fixed number of particle chunks (partial-sum arrays) of the cell sums; never the thread count.
+SUM_CHUNKS = 4
+#: columns of the per-cell collision data: u (3) [velocity], then f R (9) row-major.
+CELL_DATA_COLS = 12
+#: cells per block of the per-cell pass (and of the ``touched`` flags of the partial sums).
+_BLOCK_BITS = 8
+_BLOCK = 1 << _BLOCK_BITS
+
+
 @njit(parallel=True, cache=True)
-def collide_stream_bin(x, v, img, order, start, key_rot, key_thermo, rule, cos_a, sin_a,
-                       thermostat, kT_over_m, dt, L, shift, inv_a0, nx, ny, nz, cell):
-    """One SRD step, fused per cell: collide, then stream, then bin for the next collision.
+def cell_sums(v, cell, partial, touched):
+    """Scatter-add velocities [velocity] and counts per cell, chunk by chunk.
 
-    Collision: v_i <- u + f R (v_i - u), u the cell mean velocity, R the cell's random rotation
-    (:func:`rotation_matrix`). ``f`` = 1 without thermostat; THERMO_RESCALE sets the relative
-    kinetic energy to exactly (3/2)(n - 1) kT; THERMO_MBS draws it from its Maxwell–Boltzmann
-    (Gamma) distribution (Huang, Varghese, Gompper & Winkler, PRE 91, 013310 (2015)). Both
-    conserve cell momentum; without thermostat the cell kinetic energy is conserved too. Equal
-    masses are assumed. Then x += v dt (periodic wrap, image counts) and ``cell[i]`` = the cell
-    of the new position in the grid displaced by ``shift`` (the next collision's).
-
-    Cells come from a stable counting sort (``order``, ``start``); each particle belongs to one
-    cell, so the parallel loop over cells is race-free and thread-count independent.
+    ``partial`` (K, ncells, 4) float64 must be zero on entry (the kernels that read it zero it
+    again). Chunk k of K contiguous particle ranges adds (v_i, 1) into ``partial[k, cell[i]]``
+    in index order, so each partial is independent of the thread count. ``touched[k, b]`` is
+    set to 1 for every block b of ``_BLOCK`` cells that chunk k added to (it must be 0 on entry
+    and is cleared by :func:`cell_rotations`).
     """
-    ncells = start.shape[0] - 1
-    lx, ly, lz = L[0], L[1], L[2]
-    sx, sy, sz = shift[0], shift[1], shift[2]
-    for c in prange(ncells):
-        s0 = start[c]
-        s1 = start[c + 1]
-        n = s1 - s0
-        if n >= 2:
-            ux = 0.0
-            uy = 0.0
-            uz = 0.0
-            for k in range(s0, s1):
-                i = order[k]
-                ux += v[i, 0]
-                uy += v[i, 1]
-                uz += v[i, 2]
-            inv_n = 1.0 / n
-            ux *= inv_n
-            uy *= inv_n
-            uz *= inv_n
-            r00, r01, r02, r10, r11, r12, r20, r21, r22 = rotation_matrix(key_rot, c, rule,
-                                                                          cos_a, sin_a)
-            f = 1.0
-            if thermostat != THERMO_NONE:
-                e = 0.0
-                for k in range(s0, s1):
-                    i = order[k]
-                    wx = v[i, 0] - ux
-                    wy = v[i, 1] - uy
-                    wz = v[i, 2] - uz
-                    e += wx * wx + wy * wy + wz * wz
-                e *= 0.5  # relative kinetic energy per unit mass
+    n = v.shape[0]
+    nchunks = partial.shape[0]
+    size = (n + nchunks - 1) // nchunks
+    for k in prange(nchunks):
+        p = partial[k]
+        tk = touched[k]
+        for i in range(k * size, min(n, (k + 1) * size)):
+            c = cell[i]
+            tk[c >> _BLOCK_BITS] = 1
+            p[c, 0] += v[i, 0]
+            p[c, 1] += v[i, 1]
+            p[c, 2] += v[i, 2]
+            p[c, 3] += 1.0
+
+
+@njit(cache=True, inline="always")
+def _set_identity(data, c):
+    for k in range(CELL_DATA_COLS):
+        data[c, k] = 0.0
+    data[c, 3] = 1.0
+    data[c, 7] = 1.0
+    data[c, 11] = 1.0
+
+
+@njit(cache=True, inline="always")
+def _disc_point(bits):
+    """(p, q, p^2 + q^2) of one 64-bit draw, p and q uniform on [-1, 1) (31 bits each)."""
+    p = np.float64(np.int64(bits >> _S33)) * _TWO_M30 - 1.0
+    q = np.float64(np.int64((bits >> _S2) & _MASK31)) * _TWO_M30 - 1.0
+    return p, q, p * p + q * q
+
+
+@njit(parallel=True, cache=True)
+def cell_rotations(partial, touched, key_rot, rule, cos_a, sin_a, counts, data, block_max):
+    """Per cell: reduce (and zero) the partial sums; mean velocity u and rotation R.
+
+    ``data[c]`` = (u_c [velocity], R_c row-major) for cells of >= 2 particles, R_c =
+    :func:`rotation_matrix` (the same random numbers, the same matrix); (0, identity) for
+    fewer, so the collision leaves a lone particle exactly unchanged. The partials of the
+    chunks that touched the block of c are added in chunk order (and zeroed, as are the
+    ``touched`` flags). ``counts[c]`` = particles in c; ``block_max[b]`` = the largest count in
+    block b of ``_BLOCK`` cells.
+
+    The random-axis rule runs as block-local loops that vectorise: the first two draws of every
+    cell, then a select; only cells whose first two draws both miss the disc (4.6 %) redo the
+    rejection loop.
+    """
+    ncells = data.shape[0]
+    nchunks = partial.shape[0]
+    nblocks = (ncells + _BLOCK - 1) // _BLOCK
+    omc = 1.0 - cos_a
+    for b in prange(nblocks):
+        c0 = b * _BLOCK
+        c1 = min(ncells, c0 + _BLOCK)
+        bm = 0
+        for c in range(c0, c1):
+            data[c, 0] = 0.0
+            data[c, 1] = 0.0
+            data[c, 2] = 0.0
+            data[c, 3] = 0.0  # the count, for now
+        for k in range(nchunks):
+            if touched[k, b]:
+                touched[k, b] = 0
+                for c in range(c0, c1):
+                    data[c, 0] += partial[k, c, 0]
+                    data[c, 1] += partial[k, c, 1]
+                    data[c, 2] += partial[k, c, 2]
+                    data[c, 3] += partial[k, c, 3]
+                    partial[k, c, 0] = 0.0
+                    partial[k, c, 1] = 0.0
+                    partial[k, c, 2] = 0.0
+                    partial[k, c, 3] = 0.0
+        for c in range(c0, c1):
+            sn = data[c, 3]
+            n = np.int32(sn)
+            counts[c] = n
+            bm = max(bm, n)
+            inv_n = 1.0 / max(sn, 1.0)
+            data[c, 0] *= inv_n
+            data[c, 1] *= inv_n
+            data[c, 2] *= inv_n
+        block_max[b] = bm
+        if rule == RULE_RANDOM_AXIS:
+            # axis (n0, n1, n2) and signed sine per cell, in contiguous block-local arrays
+            ax = np.empty((4, _BLOCK))
+            redo = np.empty(_BLOCK, dtype=np.bool_)
+            for j in range(c1 - c0):
+                b0 = random_bits(key_rot, c0 + j, 0)
+                b1 = random_bits(key_rot, c0 + j, 1)
+                p0, q0, s0 = _disc_point(b0)
+                p1, q1, s1 = _disc_point(b1)
+                first = s0 < 1.0
+                p = p0 if first else p1
+                q = q0 if first else q1
+                sq = s0 if first else s1
+                bb = b0 if first else b1
+                redo[j] = sq >= 1.0
+                r = 2.0 * math.sqrt(max(0.0, 1.0 - sq))
+                ax[0, j] = p * r
+                ax[1, j] = q * r
+                ax[2, j] = 1.0 - 2.0 * sq
+                ax[3, j] = sin_a if (bb & _ONE) == _ONE else -sin_a
+            for c in range(c0, c1):
+                j = c - c0
+                n0 = ax[0, j]
+                n1 = ax[1, j]
+                n2 = ax[2, j]
+                s = ax[3, j]
+                data[c, 3] = cos_a + omc * n0 * n0
+                data[c, 4] = omc * n0 * n1 - s * n2
+                data[c, 5] = omc * n0 * n2 + s * n1
+                data[c, 6] = omc * n1 * n0 + s * n2
+                data[c, 7] = cos_a + omc * n1 * n1
+                data[c, 8] = omc * n1 * n2 - s * n0
+                data[c, 9] = omc * n2 * n0 - s * n1
+                data[c, 10] = omc * n2 * n1 + s * n0
+                data[c, 11] = cos_a + omc * n2 * n2
+            for c in range(c0, c1):
+                if counts[c] < 2:
+                    _set_identity(data, c)
+                elif redo[c - c0]:
+                    r9 = rotation_matrix(key_rot, c, rule, cos_a, sin_a)
+                    for k in range(9):
+                        data[c, 3 + k] = r9[k]
+        else:
+            for c in range(c0, c1):
+                if counts[c] < 2:
+                    _set_identity(data, c)
+                else:
+                    r9 = rotation_matrix(key_rot, c, rule, cos_a, sin_a)
+                    for k in range(9):
+                        data[c, 3 + k] = r9[k]
+
+
+@njit(parallel=True, cache=True)
+def cell_energy_sums(v, cell, data, partial, touched):
+    """Scatter-add |v - u_c|^2 [velocity^2] into ``partial[k, cell, 0]``, chunked as
+    :func:`cell_sums` (setting ``touched`` the same way); u_c = ``data[c, :3]``."""
+    n = v.shape[0]
+    nchunks = partial.shape[0]
+    size = (n + nchunks - 1) // nchunks
+    for k in prange(nchunks):
+        p = partial[k]
+        tk = touched[k]
+        for i in range(k * size, min(n, (k + 1) * size)):
+            c = cell[i]
+            tk[c >> _BLOCK_BITS] = 1
+            wx = v[i, 0] - data[c, 0]
+            wy = v[i, 1] - data[c, 1]
+            wz = v[i, 2] - data[c, 2]
+            p[c, 0] += wx * wx + wy * wy + wz * wz
+
+
+@njit(parallel=True, cache=True)
+def cell_thermostat(partial, touched, counts, key_thermo, thermostat, kT_over_m, data):
+    """Fold the thermostat factor into each cell's rotation: R_c <- f_c R_c.
+
+    E = (1/2) sum |v - u|^2 [velocity^2] (per unit mass), from ``partial[:, c, 0]`` of the
+    chunks that ``touched`` c's block, added in chunk order (then zeroed, flags cleared).
+    THERMO_RESCALE: f = sqrt(E_t / E) with E_t = (3/2)(n - 1) kT/m; THERMO_MBS: E_t drawn from
+    Gamma((3/2)(n - 1)) kT/m (Huang, Varghese, Gompper & Winkler, PRE 91, 013310 (2015)).
+    f = 1 where E = 0 or n < 2.
+    """
+    ncells = data.shape[0]
+    nchunks = partial.shape[0]
+    nblocks = (ncells + _BLOCK - 1) // _BLOCK
+    for b in prange(nblocks):
+        c0 = b * _BLOCK
+        c1 = min(ncells, c0 + _BLOCK)
+        e = np.zeros(_BLOCK)
+        for k in range(nchunks):
+            if touched[k, b]:
+                touched[k, b] = 0
+                for c in range(c0, c1):
+                    e[c - c0] += partial[k, c, 0]
+                    partial[k, c, 0] = 0.0
+        for c in range(c0, c1):
+            n = counts[c]
+            ek = 0.5 * e[c - c0]
+            if n >= 2 and ek > 0.0:
                 dof = 1.5 * (n - 1)
                 if thermostat == THERMO_RESCALE:
                     target = dof * kT_over_m
                 else:
                     target = gamma(key_thermo, c, 0, dof) * kT_over_m
-                if e > 0.0:
-                    f = math.sqrt(target / e)
-            for k in range(s0, s1):
-                i = order[k]
-                wx = v[i, 0] - ux
-                wy = v[i, 1] - uy
-                wz = v[i, 2] - uz
-                v[i, 0] = ux + f * (r00 * wx + r01 * wy + r02 * wz)
-                v[i, 1] = uy + f * (r10 * wx + r11 * wy + r12 * wz)
-                v[i, 2] = uz + f * (r20 * wx + r21 * wy + r22 * wz)
-        for k in range(s0, s1):
-            i = order[k]
-            cell[i] = _stream_one(x, v, img, i, dt, lx, ly, lz, sx, sy, sz, inv_a0, nx, ny, nz)
+                f = math.sqrt(target / ek)
+                for j in range(3, CELL_DATA_COLS):
+                    data[c, j] *= f
+
+
+@njit(cache=True)
+def collide_cells(v, cell, partial, touched, counts, data, block_max, key_rot, key_thermo,
+                  rule, cos_a, sin_a, thermostat, kT_over_m):
+    """The per-cell part of one SRD collision: fill ``data`` (u_c, f_c R_c) for
+    :func:`rotate_stream_bin` from the velocities ``v`` and cells ``cell``; returns the
+    largest cell count. Thermostats need a second particle pass (relative kinetic energy).
+    """
+    cell_sums(v, cell, partial, touched)
+    cell_rotations(partial, touched, key_rot, rule, cos_a, sin_a, counts, data, block_max)
+    if thermostat != THERMO_NONE:
+        cell_energy_sums(v, cell, data, partial, touched)
+        cell_thermostat(partial, touched, counts, key_thermo, thermostat, kT_over_m, data)
+    return block_max.max()
+
+
+@njit(parallel=True, cache=True, fastmath={"contract"})
+def rotate_stream_bin(x, v, img, cell, data, dt, lx, ly, lz, inv_a0, ox, oy, oz, tab):
+    """Collide, stream and re-bin every particle (race-free: i writes only its own rows).
+
+    v <- u_c + R_c (v - u_c) with (u_c, R_c) = ``data[cell[i]]``; x <- x + v dt [length],
+    wrapped into [0, L) with image counts; ``cell[i]`` <- :func:`bin_index` of the new x with
+    offsets (ox, oy, oz) (the next collision's grid). FMA contraction is allowed here: each
+    particle always runs through the same (scalar) code, so results stay thread-count
+    independent.
+    """
+    for i in prange(x.shape[0]):
+        c = cell[i]
+        ux = data[c, 0]
+        uy = data[c, 1]
+        uz = data[c, 2]
+        wx = v[i, 0] - ux
+        wy = v[i, 1] - uy
+        wz = v[i, 2] - uz
+        vx = ux + (data[c, 3] * wx + data[c, 4] * wy + data[c, 5] * wz)
+        vy = uy + (data[c, 6] * wx + data[c, 7] * wy + data[c, 8] * wz)
+        vz = uz + (data[c, 9] * wx + data[c, 10] * wy + data[c, 11] * wz)
+        v[i, 0] = vx
+        v[i, 1] = vy
+        v[i, 2] = vz
+        px = x[i, 0] + vx * dt
+        py = x[i, 1] + vy * dt
+        pz = x[i, 2] + vz * dt
+        if px >= lx or px < 0.0 or py >= ly or py < 0.0 or pz >= lz or pz < 0.0:
+            px, dx = _wrap(px, lx)
+            py, dy = _wrap(py, ly)
+            pz, dz = _wrap(pz, lz)
+            img[i, 0] += dx
+            img[i, 1] += dy
+            img[i, 2] += dz
+        x[i, 0] = px
+        x[i, 1] = py
+        x[i, 2] = pz
+        cell[i] = bin_index(px, py, pz, inv_a0, ox, oy, oz, tab)
+
+
+@njit(parallel=True, cache=True)
+def stream_and_bin(x, v, img, dt, L, inv_a0, ox, oy, oz, tab, cell):
+    """Stream (as :func:`stream`) and store each particle's :func:`bin_index` in ``cell``."""
+    for i in prange(x.shape[0]):
+        for d in range(3):
+            xn, di = _wrap(x[i, d] + v[i, d] * dt, L[d])
+            x[i, d] = xn
+            if di != 0:
+                img[i, d] += di
+        cell[i] = bin_index(x[i, 0], x[i, 1], x[i, 2], inv_a0, ox, oy, oz, tab)
 
 
 @njit(cache=True, inline="always")

@@ -24,8 +24,13 @@ class SRDIntegrator(Integrator):
     Every ``collision_period`` steps, at the start of the step: shift the cell grid by a random
     vector in [-a0/2, a0/2)^3 (if ``shift``), and in each cell rotate the velocities relative to
     the cell mean by the collision ``rule``, then apply the cell ``thermostat``. Every step then
-    streams x += v dt (collide-then-stream, as LAMMPS ``fix srd``). Every ``sort_every`` collisions the particles are reordered by cell so the
-    cell sums read memory in order.
+    streams x += v dt (collide-then-stream, as LAMMPS ``fix srd``). Before every
+    ``sort_every``-th collision (the first included) the particles are reordered by cell for
+    memory locality.
+
+    A collision is three passes (see ``nanorheo.srd._kernels``): per-particle scatter-add of
+    cell sums over a fixed split of the particles (thread-count independent), per-cell mean
+    velocity and rotation, then per particle rotate, stream and bin for the next collision.
 
     Parameters
     ----------
@@ -61,8 +66,16 @@ class SRDIntegrator(Integrator):
         self.collision_period, self.sort_every = int(collision_period), int(sort_every)
         self.grid: CellGrid | None = None
         self._binned_for = -1
+        self._binned_positions: np.ndarray | None = None
         self.collisions = 0
         self._spare: np.ndarray | None = None
+        self._rule = COLLISION_RULES[rule]
+        self._thermo = THERMOSTATS[thermostat]
+        a = math.radians(self.alpha)
+        self._cos_a, self._sin_a = math.cos(a), math.sin(a)
+        self._cell = np.empty(0, dtype=np.int32)
+        self._partial = np.zeros((0, 0, 4))
+        self._data = np.empty((0, _kernels.CELL_DATA_COLS))
 
     @property
     def srd_dt(self) -> float:
@@ -77,7 +90,8 @@ class SRDIntegrator(Integrator):
         self._mass = state.species[0].mass
         self._L = state.box.lengths.copy()
         self._seed = sim.seed
-        self._binned_for = -1  # the step whose collision cells grid.cell holds
+        self._binned_for = -1  # the step whose collision cells self._cell holds
+        self._binned_positions = None  # ... for this positions array
 
     def grid_shift(self, timestep: int) -> np.ndarray:
         """The grid shift [length] (3,) of the collision at the start of step ``timestep``."""
@@ -91,47 +105,93 @@ class SRDIntegrator(Integrator):
         """Whether step ``timestep`` starts with a collision."""
         return timestep % self.collision_period == 0
 
+    def _ensure_buffers(self, n: int) -> None:
+        """(Re)allocate the work arrays for ``n`` particles and the current thread count."""
+        ncells = self.grid.ncells
+        if self._cell.shape[0] != n:
+            require(n < 2**31, "particles", n, "must be < 2**31")
+            self._cell = np.empty(n, dtype=np.int32)
+            self._binned_for = -1
+        if self._partial.shape[1] != ncells:
+            # zero on entry is an invariant of the kernels (they zero what they used); pages
+            # of cells a chunk never touches are never mapped (calloc)
+            self._partial = np.zeros((_kernels.SUM_CHUNKS, ncells, 4))
+            nblocks = (ncells + _kernels._BLOCK - 1) // _kernels._BLOCK
+            self._touched = np.zeros((_kernels.SUM_CHUNKS, nblocks), dtype=np.uint8)
+        if self._data.shape[0] != ncells:
+            self._data = np.empty((ncells, _kernels.CELL_DATA_COLS))
+            self._counts = np.empty(ncells, dtype=np.int32)
+            self._block_max = np.zeros((ncells + _kernels._BLOCK - 1) // _kernels._BLOCK,
+                                       dtype=np.int32)
+
+    def _offsets(self, timestep: int) -> tuple[float, float, float]:
+        """Binning offsets of the grid of the collision at ``timestep``."""
+        return self.grid.offsets(self.grid_shift(timestep)) if self.shift else (1.0, 1.0, 1.0)
+
+    def _cells_valid(self, st, timestep: int) -> bool:
+        """Whether ``_cell`` holds the cells of ``timestep``'s collision for these positions."""
+        return (self._binned_for == timestep and self._binned_positions is st.positions
+                and self._cell.shape[0] == st.N)
+
     def advance(self, sim, timestep: int) -> None:
         """Step ``timestep``: collide (if due), then stream; bin for the next collision.
 
         The cells of a collision are those of the positions at the start of the step in the grid
         shifted by ``grid_shift(timestep)``; they are computed while streaming the step before
-        (fused kernel), or afresh when positions changed in between (start, sort, restart).
+        (fused kernel), or afresh when the positions array changed in between (start,
+        restart). Velocities are read at collision time, so updaters may change them.
         """
-        st, g = sim.state, self.grid
-        g.ensure(st.N)
-        nx, ny, nz = g.shape
+        st = sim.state
+        self._ensure_buffers(st.N)
+        tab = self.grid.tables
         inv_a0 = 1.0 / self.a0
-        next_shift = self.grid_shift(timestep + 1) if self.collides(timestep + 1) else None
+        collide_next = self.collides(timestep + 1)
         if not self.collides(timestep):
-            if next_shift is None:
+            if not collide_next:
                 _kernels.stream(st.positions, st.velocities, st.images, self.dt, self._L)
             else:
+                ox, oy, oz = self._offsets(timestep + 1)
                 _kernels.stream_and_bin(st.positions, st.velocities, st.images, self.dt,
-                                        self._L, next_shift, inv_a0, nx, ny, nz, g.cell)
-                self._binned_for = timestep + 1
+                                        self._L, inv_a0, ox, oy, oz, tab, self._cell)
+                self._binned_for, self._binned_positions = timestep + 1, st.positions
             return
-        if self._binned_for != timestep:
-            g.bin(st.positions, self.grid_shift(timestep))
-        else:
-            g.sort()
-        a = math.radians(self.alpha)
-        _kernels.collide_stream_bin(
-            st.positions, st.velocities, st.images, g.order, g.start,
-            rng.key(self._seed, timestep, rng.STREAM_ROTATION),
-            rng.key(self._seed, timestep, rng.STREAM_THERMOSTAT),
-            COLLISION_RULES[self.rule], math.cos(a), math.sin(a), THERMOSTATS[self.thermostat],
-            self.kT / self._mass, self.dt, self._L,
-            np.zeros(3) if next_shift is None else next_shift, inv_a0, nx, ny, nz, g.cell)
-        self._binned_for = timestep + 1 if next_shift is not None else -1
-        self.collisions += 1
+        if not self._cells_valid(st, timestep):
+            ox, oy, oz = self._offsets(timestep)
+            core_kernels.bin_cells(st.positions, inv_a0, ox, oy, oz, tab, self._cell)
+            self._binned_for, self._binned_positions = timestep, st.positions
         if self.sort_every and self.collisions % self.sort_every == 0:
-            self.sort_by_cell(st)
-            self._binned_for = -1
+            self.sort_by_cell(st)  # by this collision's cells (counted in collisions: restarts)
+        _kernels.collide_cells(
+            st.velocities, self._cell, self._partial, self._touched, self._counts,
+            self._data, self._block_max,
+            rng.key(self._seed, timestep, rng.STREAM_ROTATION),
+            rng.key(self._seed, timestep, rng.STREAM_THERMOSTAT), self._rule, self._cos_a,
+            self._sin_a, self._thermo, self.kT / self._mass)
+        ox, oy, oz = self._offsets(timestep + 1) if collide_next else (1.0, 1.0, 1.0)
+        lx, ly, lz = self._L
+        _kernels.rotate_stream_bin(st.positions, st.velocities, st.images, self._cell,
+                                   self._data, self.dt, lx, ly, lz, inv_a0, ox, oy, oz, tab)
+        # without a collision next step the cells are the unshifted grid's: still good for sorting
+        self._binned_for = timestep + 1 if collide_next else -1
+        self._binned_positions = st.positions
+        self.collisions += 1
 
     def sort_by_cell(self, state) -> None:
-        """Reorder particles by their current cell (``grid.order``) for memory locality."""
-        order = self.grid.order
+        """Reorder the particles by cell for memory locality (stable counting sort).
+
+        Sorts by the integrator's current cell array (the next collision's cells) when it belongs
+        to these positions, else by the unshifted grid; afterwards ``grid.order``/``grid.start``
+        describe that sort. Bit-identity across thread counts does not depend on the order
+        (cell sums run over fixed index chunks), but results do change with the order, so the
+        sort schedule follows the collision counter, which checkpoints keep.
+        """
+        g = self.grid
+        self._ensure_buffers(state.N)
+        if self._binned_positions is not state.positions:
+            g.bin_into(state.positions, None, self._cell)
+            self._binned_for = -1
+        g.sort_cells(self._cell)
+        order = g.order
         if self._spare is None or self._spare.shape != state.positions.shape:
             self._spare = np.empty_like(state.positions)
         for name in ("positions", "velocities"):
@@ -139,8 +199,22 @@ class SRDIntegrator(Integrator):
             core_kernels.gather_rows(old, order, self._spare)
             setattr(state, name, self._spare)
             self._spare = old
-        for name in ("images", "ids", "typeid"):
-            setattr(state, name, np.ascontiguousarray(getattr(state, name)[order]))
+        # the integer columns are permuted in place through the spare buffer (no allocation)
+        n = state.N
+        flat = self._spare.reshape(-1)
+        for name, tmp in (("images", flat.view(np.int32)[:3 * n].reshape(n, 3)),
+                          ("ids", flat.view(np.int64)[:n]), ("typeid", flat.view(np.int32)[:n])):
+            arr = getattr(state, name)
+            if arr.dtype != tmp.dtype:  # not the documented dtypes: fall back to numpy
+                setattr(state, name, np.ascontiguousarray(arr[order]))
+                continue
+            if arr.ndim == 2:
+                core_kernels.gather_rows(arr, order, tmp)
+            else:
+                core_kernels.gather(arr, order, tmp)
+            arr[...] = tmp
+        core_kernels.fill_sorted_cells(g.start, self._cell)
+        self._binned_positions = state.positions
 
     def check(self, state, timestep: int) -> None:
         """Raise SimulationError naming step and particle id if a velocity is not finite."""
@@ -151,6 +225,7 @@ class SRDIntegrator(Integrator):
                                   f"{int(state.ids[i])}")
 
     def state_dict(self) -> dict:
+        # everything else (cells, sums) is recomputed from the particle arrays
         return {"collisions": self.collisions}
 
     def load_state_dict(self, state: dict) -> None:

@@ -1,0 +1,75 @@
+"""Slow, obvious numpy twins of the SRD and cell kernels, for the kernel tests.
+
+Nothing here is fast or clever: every function is the textbook formula written with numpy, so a
+kernel that disagrees with it is wrong (up to floating-point rounding).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from nanorheo.srd import _kernels
+
+
+def bin_cells(x: np.ndarray, shift, a0: float, shape) -> np.ndarray:
+    """Flat cell index (x fastest) of positions x in the grid displaced by ``shift``."""
+    n = np.asarray(shape)
+    k = np.floor((x - np.asarray(shift)) / a0).astype(np.int64) % n
+    return (k[:, 2] * n[1] + k[:, 1]) * n[0] + k[:, 0]
+
+
+def counting_sort(cell: np.ndarray, ncells: int) -> tuple[np.ndarray, np.ndarray]:
+    """(order, start) of a stable sort of particle indices by cell."""
+    order = np.argsort(cell, kind="stable")
+    start = np.concatenate([[0], np.cumsum(np.bincount(cell, minlength=ncells))])
+    return order, start
+
+
+def stream(x: np.ndarray, v: np.ndarray, img: np.ndarray, dt: float, L: np.ndarray):
+    """Ballistic step with periodic wrap: new (x, img)."""
+    y = x + v * dt
+    f = np.floor(y / L)
+    return y - f * L, img + f.astype(img.dtype)
+
+
+def cell_means(v: np.ndarray, cell: np.ndarray, ncells: int) -> tuple[np.ndarray, np.ndarray]:
+    """(counts (ncells,), mean velocity (ncells, 3); 0 in empty cells)."""
+    counts = np.bincount(cell, minlength=ncells)
+    sums = np.zeros((ncells, 3))
+    np.add.at(sums, cell, v)
+    return counts, sums / np.maximum(counts, 1)[:, None]
+
+
+def rotations(key, ncells: int, rule: int, alpha_deg: float) -> np.ndarray:
+    """(ncells, 3, 3) rotation matrices of :func:`nanorheo.srd._kernels.rotation_matrix`."""
+    a = np.radians(alpha_deg)
+    ca, sa = (0.0, 1.0) if rule == _kernels.RULE_LAMMPS else (np.cos(a), np.sin(a))
+    return np.array([np.reshape(_kernels.rotation_matrix(key, c, rule, ca, sa), (3, 3))
+                     for c in range(ncells)])
+
+
+def collide(v: np.ndarray, cell: np.ndarray, ncells: int, R: np.ndarray) -> np.ndarray:
+    """SRD collision without thermostat: v_i <- u + R_c (v_i - u) in cells of >= 2 particles."""
+    counts, u = cell_means(v, cell, ncells)
+    w = v - u[cell]
+    out = u[cell] + np.einsum("nij,nj->ni", R[cell], w)
+    lone = counts[cell] < 2
+    out[lone] = v[lone]
+    return out
+
+
+def cell_momentum_energy(v: np.ndarray, cell: np.ndarray, ncells: int):
+    """Per-cell momentum (ncells, 3) and kinetic energy (ncells,) for unit masses."""
+    p = np.zeros((ncells, 3))
+    np.add.at(p, cell, v)
+    e = np.zeros(ncells)
+    np.add.at(e, cell, 0.5 * (v * v).sum(axis=1))
+    return p, e
+
+
+def relative_energy(v: np.ndarray, cell: np.ndarray, ncells: int) -> np.ndarray:
+    """Per-cell kinetic energy relative to the cell mean, (1/2) sum |v - u|^2."""
+    _, u = cell_means(v, cell, ncells)
+    e = np.zeros(ncells)
+    np.add.at(e, cell, 0.5 * ((v - u[cell]) ** 2).sum(axis=1))
+    return e
