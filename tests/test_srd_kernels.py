@@ -27,6 +27,8 @@ from nanorheo.srd.build import random_fluid  # noqa: E402
 
 RULES = {"random-axis": K.RULE_RANDOM_AXIS, "lammps": K.RULE_LAMMPS}
 THERMOS = {"none": K.THERMO_NONE, "mbs": K.THERMO_MBS, "rescale": K.THERMO_RESCALE}
+#: wall arguments of collide_cells for a periodic box (no walls)
+NO_WALLS = (0, 1, -1, -1, 0.0, 0.0, np.uint64(0), np.zeros((2, 0, 3)), np.zeros(1))
 two_threads = pytest.mark.skipif(numba.config.NUMBA_NUM_THREADS < 2,
                                  reason="needs NUMBA_NUM_THREADS >= 2")
 
@@ -53,7 +55,7 @@ class Work:
         ca, sa = (0.0, 1.0) if rule == K.RULE_LAMMPS else (math.cos(a), math.sin(a))
         return K.collide_cells(v, self.cell, self.partial, self.touched, self.counts,
                                self.data, self.block_max, key, key if key_t is None else key_t,
-                               rule, ca, sa, thermostat, kT)
+                               rule, ca, sa, thermostat, kT, *NO_WALLS)
 
 
 def _one_collision(st, a0, shift, rule, alpha=130.0, thermostat=K.THERMO_NONE, seed=11):
@@ -67,7 +69,8 @@ def _one_collision(st, a0, shift, rule, alpha=130.0, thermostat=K.THERMO_NONE, s
               key_t=rng.key(seed, 0, rng.STREAM_THERMOSTAT))
     L = st.box.lengths
     K.rotate_stream_bin(st.positions, st.velocities, st.images, w.cell, w.data, 0.0,
-                        L[0], L[1], L[2], 1.0 / a0, *g.offsets(shift), g.tables)
+                        L[0], L[1], L[2], 1.0 / a0, *g.offsets(shift), g.tables,
+                        False, 0.0, 0.0, np.zeros(0))
     return cell, v0, st.velocities.copy(), w, g
 
 

@@ -44,37 +44,47 @@ class Measured:
         return f"{self.value:{spec}} ± {self.stderr:.2g} {self.units}".rstrip()
 
 
-class MullerPlatheViscosity(Operation):
-    """Records, per profile block, the swapped momentum and the shear rate.
+class BlockViscosity(Operation):
+    """Per profile block: a momentum flux j and a shear rate; eta = <j> / <gamma_dot>.
 
-    eta = <j> / <gamma_dot> with j = dP / (2 A t_block); jackknife error over blocks, with a
-    blocking analysis (:func:`blocked_jackknife_ratio`) so correlated blocks do not understate it.
+    Subclasses say where the momentum comes from (``momentum()``, cumulative [m a0/tau]) and how
+    the shear rate is read off a block's profile (``block_shear_rate``). The flux of a block is
+    j = dP / (2 A t_block): the momentum enters the fluid through two planes of area A (two swap
+    slabs' faces, or the two walls counted as top minus bottom). Error: jackknife over blocks
+    with a blocking analysis (:func:`blocked_jackknife_ratio`) so correlated blocks do not
+    understate it.
     """
 
-    name = "mp_viscosity"
-
-    def __init__(self, swapper, profile: SlabProfile, exclude: int = 1):
+    def __init__(self, profile: SlabProfile, area: float | None = None):
         super().__init__(On(profile.start))  # marks the start; blocks close via the profile
-        self.swapper, self.profile, self.exclude = swapper, profile, exclude
+        self.profile, self.area = profile, area
         self.flux: list[float] = []
         self.shear_rate: list[float] = []
         self._last_p = 0.0
         self._dt = None
         profile.on_block.append(self._close_block)
 
+    def momentum(self) -> float:  # pragma: no cover - interface
+        raise NotImplementedError
+
+    def block_shear_rate(self, profile: np.ndarray) -> float:  # pragma: no cover - interface
+        raise NotImplementedError
+
     def attach(self, sim) -> None:
         self._dt = sim.operations.integrator.dt
+        if self.area is None:
+            box = sim.state.box
+            self.area = box.volume / box.lengths[self.profile.grad]
 
     def act(self, sim, timestep: int) -> None:
-        self._last_p = self.swapper.transferred
+        self._last_p = self.momentum()
 
     def _close_block(self, timestep: int) -> None:
-        dp = self.swapper.transferred - self._last_p
-        self._last_p = self.swapper.transferred
+        p = self.momentum()
+        dp, self._last_p = p - self._last_p, p
         t = self.profile.block_steps * self._dt
-        self.flux.append(dp / (2.0 * self.swapper.area * t))
-        self.shear_rate.append(branch_gradients(self.profile.blocks[-1], self.profile.centers,
-                                                self.exclude))
+        self.flux.append(dp / (2.0 * self.area * t))
+        self.shear_rate.append(self.block_shear_rate(self.profile.blocks[-1]))
 
     def viscosity(self) -> Measured:
         eta, err = blocked_jackknife_ratio(np.array(self.flux), np.array(self.shear_rate))
@@ -88,3 +98,66 @@ class MullerPlatheViscosity(Operation):
         self.flux = list(state["flux"])
         self.shear_rate = list(state["shear_rate"])
         self._last_p = float(state["last_p"])
+
+
+class MullerPlatheViscosity(BlockViscosity):
+    """Viscosity of a Müller-Plathe run: the swapped momentum and the branch slopes."""
+
+    name = "mp_viscosity"
+
+    def __init__(self, swapper, profile: SlabProfile, exclude: int = 1):
+        super().__init__(profile)
+        self.swapper, self.exclude = swapper, exclude
+
+    def momentum(self) -> float:
+        return self.swapper.transferred
+
+    def block_shear_rate(self, profile: np.ndarray) -> float:
+        return branch_gradients(profile, self.profile.centers, self.exclude)
+
+
+def couette_fit(profile: np.ndarray, centers: np.ndarray, length: float,
+                exclude: int = 1) -> tuple[float, float, float]:
+    """Linear fit of a wall-bounded profile away from the walls (``exclude`` slabs left out at
+    each wall): (slope [1/tau], value at z = 0, value at z = length) [a0/tau]."""
+    idx = np.arange(exclude, len(profile) - exclude)
+    slope, icpt = np.polyfit(centers[idx], profile[idx], 1)
+    return float(slope), float(icpt), float(icpt + slope * length)
+
+
+class CouetteViscosity(BlockViscosity):
+    """Viscosity between moving walls: wall stress over the bulk shear rate, and wall slip.
+
+    The stress is the x-momentum the walls give the fluid (bounce-backs and collisions with
+    virtual wall particles, ``integrator.wall_momentum()``); the shear rate and the slip come
+    from a linear fit of each block's profile away from the walls. ``slip_bottom`` /
+    ``slip_top`` per block = fitted velocity at the wall minus the wall velocity.
+    """
+
+    name = "couette_viscosity"
+
+    def __init__(self, integrator, profile: SlabProfile, exclude: int = 1):
+        super().__init__(profile)
+        self.integrator, self.exclude = integrator, exclude
+        self.slip_bottom: list[float] = []
+        self.slip_top: list[float] = []
+
+    def momentum(self) -> float:
+        return self.integrator.wall_momentum()
+
+    def block_shear_rate(self, profile: np.ndarray) -> float:
+        length = self.profile.centers[-1] + self.profile.centers[0]
+        slope, v0, v1 = couette_fit(profile, self.profile.centers, length, self.exclude)
+        w = self.integrator.walls
+        self.slip_bottom.append(v0 - w.u_bottom)
+        self.slip_top.append(v1 - w.u_top)
+        return slope
+
+    def state_dict(self) -> dict:
+        return {**super().state_dict(), "slip_bottom": np.array(self.slip_bottom),
+                "slip_top": np.array(self.slip_top)}
+
+    def load_state_dict(self, state: dict) -> None:
+        super().load_state_dict(state)
+        self.slip_bottom = list(state["slip_bottom"])
+        self.slip_top = list(state["slip_top"])

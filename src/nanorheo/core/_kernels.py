@@ -4,17 +4,19 @@ import numpy as np
 from numba import njit, prange
 
 
-def wrap_tables(shape) -> np.ndarray:
+def wrap_tables(shape, walls_z: bool = False) -> np.ndarray:
     """Lookup tables (3, max(shape) + 2) int32 for :func:`bin_index`.
 
     ``tab[d, j]`` = ((j - 1) mod n_d) * stride_d with strides (1, nx, nx ny), for j = 0..n_d + 1:
     the flat-index contribution of the (possibly out-of-range by one) cell coordinate j - 1.
+    With ``walls_z`` the z axis is not periodic: the n_z + 2 layers j = 0..n_z + 1 (those cut
+    by the walls at z = 0 and z = Lz included) are stored as they are, ``tab[2, j] = j nx ny``.
     """
     nx, ny, nz = shape
     tab = np.zeros((3, max(shape) + 2), dtype=np.int32)
     for d, (n, stride) in enumerate(((nx, 1), (ny, nx), (nz, nx * ny))):
         j = np.arange(n + 2)
-        tab[d, :n + 2] = ((j - 1) % n) * stride
+        tab[d, :n + 2] = (j if (walls_z and d == 2) else (j - 1) % n) * stride
     return tab
 
 

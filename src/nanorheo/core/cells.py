@@ -16,11 +16,13 @@ class CellGrid:
     ``bin(positions, shift)`` computes each particle's cell in the grid displaced by ``shift``
     (3,) [length], |shift| <= a0, and sorts the particles by cell (counting sort): afterwards
     ``order[start[c]:start[c+1]]`` lists the particles in cell ``c`` (flat index
-    ``(kz * ny + ky) * nx + kx``), in increasing index. Binning uses
-    :func:`nanorheo.core._kernels.bin_index`, the same arithmetic as the SRD integrator.
+    ``(kz * ny + ky) * nx + kx``), in increasing index. With ``walls_z`` the z axis is bounded
+    by walls (positions in [0, Lz]) and holds ``layers[2] = nz + 2`` cell layers, kz = 0..nz + 1.
+    Binning uses :func:`nanorheo.core._kernels.bin_index`, the same arithmetic as the SRD
+    integrator.
     """
 
-    def __init__(self, box: Box, a0: float):
+    def __init__(self, box: Box, a0: float, walls_z: bool = False):
         require(a0 > 0, "a0", a0, "must be > 0")
         dims = []
         for name, L in zip(("Lx", "Ly", "Lz"), box.lengths, strict=True):
@@ -28,11 +30,14 @@ class CellGrid:
             require(n >= 1 and abs(n * a0 - L) <= 1e-9 * L, f"box.{name}", L,
                     f"must be a whole number of cells of size a0 = {a0}")
             dims.append(n)
-        self.box, self.a0 = box, float(a0)
+        self.box, self.a0, self.walls_z = box, float(a0), bool(walls_z)
         self.shape = tuple(dims)
-        self.ncells = dims[0] * dims[1] * dims[2]
+        #: cells stored per axis: with walls along z, n_z + 2 layers (the shifted grid's layers
+        #: cut by the walls at z = 0 and z = Lz are separate cells, not folded together)
+        self.layers = (dims[0], dims[1], dims[2] + 2 if walls_z else dims[2])
+        self.ncells = self.layers[0] * self.layers[1] * self.layers[2]
         require(self.ncells < 2**31, "cells", self.ncells, "must be < 2**31")
-        self.tables = _kernels.wrap_tables(self.shape)
+        self.tables = _kernels.wrap_tables(self.shape, walls_z)
         self.cell = np.empty(0, dtype=np.int32)
         self.order = np.empty(0, dtype=np.int32)
         self.start = np.zeros(self.ncells + 1, dtype=np.int32)

@@ -62,9 +62,13 @@ class SRDConfig(_Section):
 
 
 class ShearConfig(_Section):
-    """Müller-Plathe momentum swaps (flow along x, gradient along z)."""
+    """How the fluid is sheared (flow along x, gradient along z): Müller-Plathe momentum swaps
+    in a periodic box, or Couette flow between no-slip walls at z = 0 and z = Lz."""
 
-    method: Literal["muller-plathe", "none"] = "muller-plathe"
+    method: Literal["muller-plathe", "couette", "none"] = "muller-plathe"
+    wall_velocity: float = Field(1.0, gt=0, le=100.0,
+                                 description="couette: top minus bottom wall velocity along x "
+                                             "(walls at -U/2 and +U/2)")
     swap_period: int = Field(2, ge=1, le=10**6, description="steps between swap events")
     swaps: int = Field(1, ge=1, le=1000, description="pairs swapped per event")
     slabs: int = Field(20, ge=4, le=4096, description="slabs along z (even)")

@@ -15,7 +15,7 @@ import numpy as np
 from numba import njit, prange
 
 from nanorheo.core._kernels import bin_index
-from nanorheo.core.rng import gamma, random_bits
+from nanorheo.core.rng import gamma, normal, random_bits
 
 _S33 = np.uint64(33)
 _S2 = np.uint64(2)
@@ -41,6 +41,62 @@ def _wrap(xn, L):
             f += 1.0
         return xn, int(f)
     return xn, 0
+
+
+@njit(cache=True, inline="always")
+def _bounce_back(x0, y0, z0, vx, vy, vz, dt, lz, u_bot, u_top):
+    """Stream one particle for dt between no-slip walls at z = 0 and z = lz.
+
+    At each wall hit (found from the time of impact within the step) the velocity is reversed
+    relative to the wall, v <- 2 u_wall - v, with u_wall = (u_bot or u_top, 0, 0), and the
+    particle streams on for the rest of the step. Returns the new position (x, y unwrapped),
+    the new velocity and the x-momentum given to the particle per unit mass, counted + at the
+    top wall and - at the bottom wall (so the sum over particles is F_top - F_bottom times dt).
+    """
+    t = 0.0
+    dp = 0.0
+    px = x0 + vx * dt
+    py = y0 + vy * dt
+    pz = z0 + vz * dt
+    for _ in range(64):
+        if pz >= 0.0 and pz <= lz:
+            break
+        if pz < 0.0:
+            th = -z0 / vz
+            z0 = 0.0
+            uw = u_bot
+            sign = -1.0
+        else:
+            th = (lz - z0) / vz
+            z0 = lz
+            uw = u_top
+            sign = 1.0
+        x0 += vx * th
+        y0 += vy * th
+        t += th
+        nvx = 2.0 * uw - vx
+        dp += sign * (nvx - vx)
+        vx = nvx
+        vy = -vy
+        vz = -vz
+        rest = dt - t
+        px = x0 + vx * rest
+        py = y0 + vy * rest
+        pz = z0 + vz * rest
+    return px, py, min(max(pz, 0.0), lz), vx, vy, vz, dp
+
+
+@njit(cache=True, inline="always")
+def _collides(c, n, wall_m, nxy, jb, jt):
+    """A cell collides with >= 2 particles, or >= 1 when wall virtual particles join it."""
+    return n >= 2 or (n == 1 and wall_m > 1 and _wall_side(c, nxy, jb, jt) >= 0)
+
+
+@njit(cache=True, inline="always")
+def _wall_side(c, nxy, jb, jt):
+    """0 if cell c lies in the bottom wall's cell layer jb, 1 in the top's jt, else -1."""
+    j = c // nxy
+    return 0 if j == jb else (1 if j == jt else -1)
 
 
 @njit(parallel=True, cache=True)
@@ -159,7 +215,8 @@ def _disc_point(bits):
 
 
 @njit(parallel=True, cache=True)
-def cell_rotations(partial, touched, key_rot, rule, cos_a, sin_a, counts, data, block_max):
+def cell_rotations(partial, touched, key_rot, rule, cos_a, sin_a, counts, data, block_max,
+                   wall_m, nxy, jb, jt, u_bot, u_top, kT_over_m, key_wall, ubar):
     """Per cell: reduce (and zero) the partial sums; mean velocity u and rotation R.
 
     ``data[c]`` = (u_c [velocity], R_c row-major) for cells of >= 2 particles, R_c =
@@ -172,6 +229,14 @@ def cell_rotations(partial, touched, key_rot, rule, cos_a, sin_a, counts, data, 
     The random-axis rule runs as block-local loops that vectorise: the first two draws of every
     cell, then a select; only cells whose first two draws both miss the disc (4.6 %) redo the
     rejection loop.
+
+    Walls (``wall_m`` > 0): in the cell layers ``jb`` / ``jt`` cut by the bottom / top wall
+    (``nxy`` cells per layer), a cell with 1 <= n < wall_m real particles gets wall_m - n
+    virtual particles moving with the wall: their total momentum is Gaussian with mean
+    (wall_m - n) u_wall and variance (wall_m - n) kT/m per component, and u_c = (sum v +
+    P_virtual) / wall_m (Lamura, Gompper, Ihle & Kroll, Europhys. Lett. 56, 319 (2001)). Such a
+    cell collides even with a single real particle. The real particles' mean is kept in
+    ``ubar[side, c % nxy]`` for :func:`wall_collision_impulse`.
     """
     ncells = data.shape[0]
     nchunks = partial.shape[0]
@@ -208,6 +273,22 @@ def cell_rotations(partial, touched, key_rot, rule, cos_a, sin_a, counts, data, 
             data[c, 1] *= inv_n
             data[c, 2] *= inv_n
         block_max[b] = bm
+        if wall_m > 0:
+            for c in range(c0, c1):
+                side = _wall_side(c, nxy, jb, jt)
+                if side < 0:
+                    continue
+                q = c % nxy
+                for k in range(3):
+                    ubar[side, q, k] = data[c, k]
+                n = counts[c]
+                if 1 <= n < wall_m:
+                    nv = wall_m - n
+                    sd = math.sqrt(nv * kT_over_m)
+                    uw = u_bot if side == 0 else u_top
+                    data[c, 0] = (n * data[c, 0] + nv * uw + sd * normal(key_wall, c, 0)) / wall_m
+                    data[c, 1] = (n * data[c, 1] + sd * normal(key_wall, c, 1)) / wall_m
+                    data[c, 2] = (n * data[c, 2] + sd * normal(key_wall, c, 2)) / wall_m
         if rule == RULE_RANDOM_AXIS:
             # axis (n0, n1, n2) and signed sine per cell, in contiguous block-local arrays
             ax = np.empty((4, _BLOCK))
@@ -244,7 +325,7 @@ def cell_rotations(partial, touched, key_rot, rule, cos_a, sin_a, counts, data, 
                 data[c, 10] = omc * n2 * n1 + s * n0
                 data[c, 11] = cos_a + omc * n2 * n2
             for c in range(c0, c1):
-                if counts[c] < 2:
+                if not _collides(c, counts[c], wall_m, nxy, jb, jt):
                     _set_identity(data, c)
                 elif redo[c - c0]:
                     r9 = rotation_matrix(key_rot, c, rule, cos_a, sin_a)
@@ -252,7 +333,7 @@ def cell_rotations(partial, touched, key_rot, rule, cos_a, sin_a, counts, data, 
                         data[c, 3 + k] = r9[k]
         else:
             for c in range(c0, c1):
-                if counts[c] < 2:
+                if not _collides(c, counts[c], wall_m, nxy, jb, jt):
                     _set_identity(data, c)
                 else:
                     r9 = rotation_matrix(key_rot, c, rule, cos_a, sin_a)
@@ -280,14 +361,16 @@ def cell_energy_sums(v, cell, data, partial, touched):
 
 
 @njit(parallel=True, cache=True)
-def cell_thermostat(partial, touched, counts, key_thermo, thermostat, kT_over_m, data):
+def cell_thermostat(partial, touched, counts, key_thermo, thermostat, kT_over_m, data,
+                    wall_m, nxy, jb, jt):
     """Fold the thermostat factor into each cell's rotation: R_c <- f_c R_c.
 
     E = (1/2) sum |v - u|^2 [velocity^2] (per unit mass), from ``partial[:, c, 0]`` of the
     chunks that ``touched`` c's block, added in chunk order (then zeroed, flags cleared).
     THERMO_RESCALE: f = sqrt(E_t / E) with E_t = (3/2)(n - 1) kT/m; THERMO_MBS: E_t drawn from
     Gamma((3/2)(n - 1)) kT/m (Huang, Varghese, Gompper & Winkler, PRE 91, 013310 (2015)).
-    f = 1 where E = 0 or n < 2.
+    f = 1 where E = 0 or n < 2, and in wall cells (``wall_m`` > 0), which the wall's virtual
+    particles already keep at kT.
     """
     ncells = data.shape[0]
     nchunks = partial.shape[0]
@@ -305,6 +388,8 @@ def cell_thermostat(partial, touched, counts, key_thermo, thermostat, kT_over_m,
         for c in range(c0, c1):
             n = counts[c]
             ek = 0.5 * e[c - c0]
+            if wall_m > 0 and _wall_side(c, nxy, jb, jt) >= 0:
+                continue
             if n >= 2 and ek > 0.0:
                 dof = 1.5 * (n - 1)
                 if thermostat == THERMO_RESCALE:
@@ -318,28 +403,59 @@ def cell_thermostat(partial, touched, counts, key_thermo, thermostat, kT_over_m,
 
 @njit(cache=True)
 def collide_cells(v, cell, partial, touched, counts, data, block_max, key_rot, key_thermo,
-                  rule, cos_a, sin_a, thermostat, kT_over_m):
+                  rule, cos_a, sin_a, thermostat, kT_over_m, wall_m, nxy, jb, jt, u_bot, u_top,
+                  key_wall, ubar, wall_dp):
     """The per-cell part of one SRD collision: fill ``data`` (u_c, f_c R_c) for
     :func:`rotate_stream_bin` from the velocities ``v`` and cells ``cell``; returns the
     largest cell count. Thermostats need a second particle pass (relative kinetic energy).
+    With walls (``wall_m`` > 0, see :func:`cell_rotations`) the x-momentum the collision gives
+    to the particles of the top minus the bottom wall layer is added to ``wall_dp[0]``.
     """
     cell_sums(v, cell, partial, touched)
-    cell_rotations(partial, touched, key_rot, rule, cos_a, sin_a, counts, data, block_max)
+    cell_rotations(partial, touched, key_rot, rule, cos_a, sin_a, counts, data, block_max,
+                   wall_m, nxy, jb, jt, u_bot, u_top, kT_over_m, key_wall, ubar)
     if thermostat != THERMO_NONE:
         cell_energy_sums(v, cell, data, partial, touched)
-        cell_thermostat(partial, touched, counts, key_thermo, thermostat, kT_over_m, data)
+        cell_thermostat(partial, touched, counts, key_thermo, thermostat, kT_over_m, data,
+                        wall_m, nxy, jb, jt)
+    if wall_m > 0:
+        wall_dp[0] += wall_collision_impulse(data, counts, ubar, nxy, jb, jt)
     return block_max.max()
 
 
+@njit(cache=True)
+def wall_collision_impulse(data, counts, ubar, nxy, jb, jt):
+    """x-momentum per unit mass that one collision gives to the real particles of the top wall
+    layer minus the bottom one: per cell n [(f R - I)(ubar - u)]_x, with ubar the real
+    particles' mean and u the mean including virtual particles (zero where there are none)."""
+    total = 0.0
+    for side in range(2):
+        base = (jb if side == 0 else jt) * nxy
+        sign = -1.0 if side == 0 else 1.0
+        for q in range(nxy):
+            c = base + q
+            n = counts[c]
+            if n == 0:
+                continue
+            d0 = ubar[side, q, 0] - data[c, 0]
+            d1 = ubar[side, q, 1] - data[c, 1]
+            d2 = ubar[side, q, 2] - data[c, 2]
+            total += sign * n * ((data[c, 3] - 1.0) * d0 + data[c, 4] * d1 + data[c, 5] * d2)
+    return total
+
+
 @njit(parallel=True, cache=True, fastmath={"contract"})
-def rotate_stream_bin(x, v, img, cell, data, dt, lx, ly, lz, inv_a0, ox, oy, oz, tab):
+def rotate_stream_bin(x, v, img, cell, data, dt, lx, ly, lz, inv_a0, ox, oy, oz, tab,
+                      walls, u_bot, u_top, bounce_dp):
     """Collide, stream and re-bin every particle (race-free: i writes only its own rows).
 
     v <- u_c + R_c (v - u_c) with (u_c, R_c) = ``data[cell[i]]``; x <- x + v dt [length],
     wrapped into [0, L) with image counts; ``cell[i]`` <- :func:`bin_index` of the new x with
     offsets (ox, oy, oz) (the next collision's grid). FMA contraction is allowed here: each
     particle always runs through the same (scalar) code, so results stay thread-count
-    independent.
+    independent. With ``walls`` the z axis is bounded by no-slip walls (:func:`_bounce_back`);
+    the x-momentum per unit mass each particle receives from them accumulates in
+    ``bounce_dp[i]`` (top wall +, bottom wall -).
     """
     for i in prange(x.shape[0]):
         c = cell[i]
@@ -359,9 +475,19 @@ def rotate_stream_bin(x, v, img, cell, data, dt, lx, ly, lz, inv_a0, ox, oy, oz,
         py = x[i, 1] + vy * dt
         pz = x[i, 2] + vz * dt
         if px >= lx or px < 0.0 or py >= ly or py < 0.0 or pz >= lz or pz < 0.0:
+            if walls:
+                if pz > lz or pz < 0.0:
+                    px, py, pz, vx, vy, vz, dp = _bounce_back(x[i, 0], x[i, 1], x[i, 2], vx, vy,
+                                                              vz, dt, lz, u_bot, u_top)
+                    v[i, 0] = vx
+                    v[i, 1] = vy
+                    v[i, 2] = vz
+                    bounce_dp[i] += dp
+                dz = 0
+            else:
+                pz, dz = _wrap(pz, lz)
             px, dx = _wrap(px, lx)
             py, dy = _wrap(py, ly)
-            pz, dz = _wrap(pz, lz)
             img[i, 0] += dx
             img[i, 1] += dy
             img[i, 2] += dz

@@ -12,6 +12,7 @@ from nanorheo.core.cells import CellGrid
 from nanorheo.core.errors import SimulationError, require
 from nanorheo.operation import Integrator
 from nanorheo.srd import _kernels
+from nanorheo.srd.walls import Walls
 
 COLLISION_RULES = {"random-axis": _kernels.RULE_RANDOM_AXIS, "lammps": _kernels.RULE_LAMMPS}
 THERMOSTATS = {"none": _kernels.THERMO_NONE, "mbs": _kernels.THERMO_MBS,
@@ -46,7 +47,8 @@ class SRDIntegrator(Integrator):
 
     def __init__(self, dt: float, a0: float = 1.0, rule: str = "random-axis",
                  alpha: float = 90.0, shift: bool = True, thermostat: str = "none",
-                 kT: float = 1.0, collision_period: int = 1, sort_every: int = 20):
+                 kT: float = 1.0, collision_period: int = 1, sort_every: int = 20,
+                 walls: Walls | None = None):
         require(dt > 0 and math.isfinite(dt), "srd.dt", dt, "must be > 0")
         require(a0 > 0, "srd.a0", a0, "must be > 0")
         require(rule in COLLISION_RULES, "srd.rule", rule,
@@ -64,6 +66,13 @@ class SRDIntegrator(Integrator):
         self.dt, self.a0, self.rule, self.alpha = float(dt), float(a0), rule, float(alpha)
         self.shift, self.thermostat, self.kT = bool(shift), thermostat, float(kT)
         self.collision_period, self.sort_every = int(collision_period), int(sort_every)
+        require(walls is None or self.collision_period == 1, "srd.collision_period",
+                collision_period, "must be 1 with walls")
+        self.walls = walls
+        #: x-momentum per unit mass given to the fluid by the top minus the bottom wall, folded
+        #: from bounce-backs (per particle, ``_bounce_dp``) and wall-cell collisions
+        self._wall_dp = np.zeros(1)
+        self._bounce_dp = np.zeros(0)
         self.grid: CellGrid | None = None
         self._binned_for = -1
         self._binned_positions: np.ndarray | None = None
@@ -84,7 +93,7 @@ class SRDIntegrator(Integrator):
 
     def attach(self, sim) -> None:
         state = sim.state
-        self.grid = CellGrid(state.box, self.a0)
+        self.grid = CellGrid(state.box, self.a0, walls_z=self.walls is not None)
         require(len(state.species) == 1, "state.species", [s.name for s in state.species],
                 "the SRD integrator needs a single species of equal masses")
         self._mass = state.species[0].mass
@@ -123,6 +132,10 @@ class SRDIntegrator(Integrator):
             self._counts = np.empty(ncells, dtype=np.int32)
             self._block_max = np.zeros((ncells + _kernels._BLOCK - 1) // _kernels._BLOCK,
                                        dtype=np.int32)
+            nxy = self.grid.layers[0] * self.grid.layers[1]
+            self._ubar = np.zeros((2, nxy if self.walls is not None else 0, 3))
+        if self.walls is not None and self._bounce_dp.shape[0] != n:
+            self._bounce_dp = np.zeros(n)
 
     def _offsets(self, timestep: int) -> tuple[float, float, float]:
         """Binning offsets of the grid of the collision at ``timestep``."""
@@ -161,20 +174,50 @@ class SRDIntegrator(Integrator):
             self._binned_for, self._binned_positions = timestep, st.positions
         if self.sort_every and self.collisions % self.sort_every == 0:
             self.sort_by_cell(st)  # by this collision's cells (counted in collisions: restarts)
+        wall_m, nxy, jb, jt = self._wall_layers(timestep)
+        w = self.walls
+        u_bot, u_top = (w.u_bottom, w.u_top) if w is not None else (0.0, 0.0)
         _kernels.collide_cells(
             st.velocities, self._cell, self._partial, self._touched, self._counts,
             self._data, self._block_max,
             rng.key(self._seed, timestep, rng.STREAM_ROTATION),
             rng.key(self._seed, timestep, rng.STREAM_THERMOSTAT), self._rule, self._cos_a,
-            self._sin_a, self._thermo, self.kT / self._mass)
+            self._sin_a, self._thermo, self.kT / self._mass, wall_m, nxy, jb, jt, u_bot, u_top,
+            rng.key(self._seed, timestep, rng.STREAM_WALL), self._ubar, self._wall_dp)
         ox, oy, oz = self._offsets(timestep + 1) if collide_next else (1.0, 1.0, 1.0)
         lx, ly, lz = self._L
         _kernels.rotate_stream_bin(st.positions, st.velocities, st.images, self._cell,
-                                   self._data, self.dt, lx, ly, lz, inv_a0, ox, oy, oz, tab)
+                                   self._data, self.dt, lx, ly, lz, inv_a0, ox, oy, oz, tab,
+                                   w is not None, u_bot, u_top, self._bounce_dp)
         # without a collision next step the cells are the unshifted grid's: still good for sorting
         self._binned_for = timestep + 1 if collide_next else -1
         self._binned_positions = st.positions
         self.collisions += 1
+
+    def _wall_layers(self, timestep: int) -> tuple[int, int, int, int]:
+        """(virtual density, cells per layer, bottom and top wall layers) of a collision.
+
+        The layer of the shifted grid holding z = 0+ is int(1 - s_z/a0) (0 for s_z > 0, 1 for
+        s_z < 0), the one holding Lz- is nz more; with s_z = 0 no cell is cut (virtual density 0).
+        """
+        if self.walls is None or not self.walls.virtual_density:
+            return 0, 1, -1, -1
+        sz = self.grid_shift(timestep)[2]
+        if sz == 0.0:
+            return 0, 1, -1, -1
+        nxy = self.grid.layers[0] * self.grid.layers[1]
+        jb = 0 if sz > 0 else 1
+        return int(self.walls.virtual_density), nxy, jb, jb + self.grid.shape[2]
+
+    def wall_momentum(self) -> float:
+        """Total x-momentum [m a0/tau] given to the fluid by the top minus the bottom wall so far.
+
+        At steady Couette flow this grows as 2 sigma_xz A t (A = Lx Ly). Summed over fixed
+        particle chunks, so it is the same for any thread count.
+        """
+        if self.walls is None:
+            return 0.0
+        return self._mass * (float(self._wall_dp[0]) + _fixed_order_sum(self._bounce_dp))
 
     def sort_by_cell(self, state) -> None:
         """Reorder the particles by cell for memory locality (stable counting sort).
@@ -192,6 +235,9 @@ class SRDIntegrator(Integrator):
             self._binned_for = -1
         g.sort_cells(self._cell)
         order = g.order
+        if self.walls is not None and self._bounce_dp.shape[0] == state.N:
+            self._wall_dp[0] += _fixed_order_sum(self._bounce_dp)  # fold before reordering
+            self._bounce_dp[:] = 0.0
         if self._spare is None or self._spare.shape != state.positions.shape:
             self._spare = np.empty_like(state.positions)
         for name in ("positions", "velocities"):
@@ -226,7 +272,20 @@ class SRDIntegrator(Integrator):
 
     def state_dict(self) -> dict:
         # everything else (cells, sums) is recomputed from the particle arrays
-        return {"collisions": self.collisions}
+        out = {"collisions": self.collisions}
+        if self.walls is not None:
+            out.update(wall_dp=self._wall_dp.copy(), bounce_dp=self._bounce_dp.copy())
+        return out
 
     def load_state_dict(self, state: dict) -> None:
         self.collisions = int(state["collisions"])
+        if self.walls is not None and "wall_dp" in state:
+            self._wall_dp = np.array(state["wall_dp"], dtype=np.float64)
+            self._bounce_dp = np.array(state["bounce_dp"], dtype=np.float64)
+
+
+def _fixed_order_sum(x: np.ndarray) -> float:
+    """Sum of a 1-D array in 64 fixed chunks, added in order (thread-count independent)."""
+    if x.shape[0] == 0:
+        return 0.0
+    return float(sum(float(part.sum()) for part in np.array_split(x, 64)))

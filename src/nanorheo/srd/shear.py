@@ -54,7 +54,6 @@ class MullerPlathe(Operation):
         L = sim.state.box.lengths[self.grad]
         self._slab_a = (0.0, L / self.slabs)
         self._slab_b = (L / 2, L / 2 + L / self.slabs)
-        self.area = sim.state.box.volume / L
         self._masses = np.array([s.mass for s in sim.state.species])
 
     def act(self, sim, timestep: int) -> None:

@@ -17,7 +17,12 @@ import numpy as np
 import nanorheo
 from nanorheo.analysis.blocks import block_mean
 from nanorheo.analysis.profiles import SlabProfile
-from nanorheo.analysis.viscosity import Measured, MullerPlatheViscosity
+from nanorheo.analysis.viscosity import (
+    BlockViscosity,
+    CouetteViscosity,
+    Measured,
+    MullerPlatheViscosity,
+)
 from nanorheo.core.box import Box
 from nanorheo.io import checkpoint
 from nanorheo.io.config import Config
@@ -26,6 +31,7 @@ from nanorheo.simulation import Simulation
 from nanorheo.srd import SRDIntegrator, theory
 from nanorheo.srd.build import random_fluid
 from nanorheo.srd.shear import MullerPlathe
+from nanorheo.srd.walls import Walls
 
 
 @dataclass
@@ -37,7 +43,7 @@ class ShearRun:
     integrator: SRDIntegrator
     swapper: MullerPlathe | None
     profile: SlabProfile | None
-    viscosity: MullerPlatheViscosity | None
+    viscosity: BlockViscosity | None
 
     @property
     def total_steps(self) -> int:
@@ -60,19 +66,28 @@ def build(config: Config, threads: int | None = None) -> ShearRun:
     state = random_fluid(box, s.density, kT=s.kT, mass=s.mass, a0=s.a0, seed=config.seed,
                          flow=s.flow)
     sim = Simulation(state, seed=config.seed, threads=threads)
+    sh, r = config.shear, config.run
+    walls = None
+    if sh.method == "couette":
+        walls = Walls(-0.5 * sh.wall_velocity, 0.5 * sh.wall_velocity,
+                      virtual_density=round(s.density))
     integ = SRDIntegrator(dt=config.dt, a0=s.a0, rule=c.rule, alpha=c.alpha, shift=c.shift,
                           thermostat=c.thermostat, kT=s.kT, collision_period=c.collision_period,
-                          sort_every=c.sort_every)
+                          sort_every=c.sort_every, walls=walls)
     sim.operations.integrator = integ
     swapper = profile = visc = None
-    if config.shear.method == "muller-plathe":
-        sh, r = config.shear, config.run
-        swapper = MullerPlathe(sh.swap_period, sh.swaps, sh.slabs)
+    if sh.method != "none":
         profile = SlabProfile(sh.slabs, r.sample_every, r.equilibration_steps,
                               r.production_steps // r.blocks)
+        sim.operations.computes.append(profile)
+    if sh.method == "muller-plathe":
+        swapper = MullerPlathe(sh.swap_period, sh.swaps, sh.slabs)
         visc = MullerPlatheViscosity(swapper, profile, exclude=sh.exclude)
         sim.operations.updaters.append(swapper)
-        sim.operations.computes += [profile, visc]
+    elif sh.method == "couette":
+        visc = CouetteViscosity(integ, profile, exclude=sh.exclude)
+    if visc is not None:
+        sim.operations.computes.append(visc)
     return ShearRun(config, sim, integ, swapper, profile, visc)
 
 
@@ -115,7 +130,11 @@ def results(job: ShearRun, status: str = "complete") -> dict:
                                       "units": ""},
             "blocks": len(v.flux),
         })
-        out["swaps"] = {"events": job.swapper.events, "missed": job.swapper.missed}
+        if job.swapper is not None:
+            out["swaps"] = {"events": job.swapper.events, "missed": job.swapper.missed}
+        if isinstance(v, CouetteViscosity):
+            out["measured"]["slip_bottom"] = Measured(*_mean_err(v.slip_bottom), "a0/tau").to_dict()
+            out["measured"]["slip_top"] = Measured(*_mean_err(v.slip_top), "a0/tau").to_dict()
     return out
 
 
@@ -133,8 +152,12 @@ def write_outputs(job: ShearRun, out: Path, res: dict) -> None:
         v, err = job.profile.mean_profile()
         write_table(out / "profile.csv", {"z": z, "v_x": v, "stderr": err})
         n, h, ex = len(v), len(v) // 2, job.config.shear.exclude
+        if job.config.shear.method == "couette":
+            fits = [np.arange(ex, n - ex)]
+        else:
+            fits = [np.arange(1 + ex, h - ex), np.arange(h + 1 + ex, n - ex)]
         lines = []
-        for idx in (np.arange(1 + ex, h - ex), np.arange(h + 1 + ex, n - ex)):
+        for idx in fits:
             p = np.polyfit(z[idx], v[idx], 1)
             lines.append((z[idx], np.polyval(p, z[idx])))
         m = res["measured"].get("viscosity")

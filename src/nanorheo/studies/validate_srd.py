@@ -59,6 +59,13 @@ VISCOSITY_CASES = {
 }
 
 
+#: Couette flow between walls at -U/2 and +U/2 (shear rate 0.05 / tau) with the same fluid as
+#: viscosity-random-0.1; the MBS thermostat removes the viscous heating the walls cause.
+COUETTE_CASE = {"srd": {"mean_free_path": 0.1, "thermostat": "mbs"},
+                "shear": {"method": "couette", "wall_velocity": 1.0},
+                "run": {"equilibration_steps": 5000, "production_steps": 100000}}
+
+
 def _merge(base: dict, extra: dict) -> dict:
     out = {k: dict(v) if isinstance(v, dict) else v for k, v in base.items()}
     for k, v in extra.items():
@@ -181,6 +188,25 @@ def galilean(threads: int | None = None) -> Check:
                  {"rest": a, "flow": b, "flow_velocity": [1.0, 0.5, 0.0]})
 
 
+def couette(threads: int | None = None) -> Check:
+    """Couette flow between moving no-slip walls: the Müller-Plathe viscosity, no wall slip."""
+    mp = viscosity("viscosity-random-0.1", threads)
+    res = srd_shear.run(cfg.parse(COUETTE_CASE), None, threads=threads, progress=False)
+    m = res["measured"]
+    eta, ref = m["viscosity"], mp.detail["eta"]
+    diff = eta["value"] - ref["value"]
+    sigma = math.hypot(eta["stderr"], ref["stderr"])
+    slips = [m["slip_bottom"], m["slip_top"]]
+    ok = abs(diff) < 3 * sigma and all(abs(s["value"]) < 3 * s["stderr"] for s in slips)
+    return Check("couette", bool(ok),
+                 f"eta = {eta['value']:.4f} ± {eta['stderr']:.4f} vs Müller-Plathe "
+                 f"{ref['value']:.4f} ± {ref['stderr']:.4f}; slip "
+                 + ", ".join(f"{s['value']:+.4f} ± {s['stderr']:.4f}" for s in slips),
+                 "|eta difference| < 3 sigma, |slip| < 3 sigma at both walls",
+                 {"eta": eta, "muller_plathe": ref, "slip_bottom": slips[0], "slip_top": slips[1],
+                  "shear_rate": m["shear_rate"]["value"], "theory": res["theory"]["eta"]})
+
+
 def _short_config() -> cfg.Config:
     return cfg.parse({"system": {"cells": [6, 6, 12]}, "srd": {"thermostat": "mbs"},
                       "shear": {"slabs": 12},
@@ -247,6 +273,7 @@ def checks(threads: int | None = None) -> dict[str, Callable[[], Check]]:
         out[name] = lambda name=name: viscosity(name, threads)
     out["flux-linearity"] = lambda: flux_linearity(threads)
     out["galilean-invariance"] = lambda: galilean(threads)
+    out["couette"] = lambda: couette(threads)
     return out
 
 
