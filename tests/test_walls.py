@@ -56,7 +56,7 @@ def test_walls_moving_together_drag_the_fluid_along():
     assert vx == pytest.approx(0.7, abs=5 * np.sqrt(1.0 / st.N) + 0.02)
 
 
-COUETTE = {"system": {"cells": [6, 6, 12]}, "srd": {"thermostat": "mbs"},
+COUETTE = {"system": {"cells": [6, 6, 12]},
            "shear": {"method": "couette", "wall_velocity": 1.2, "slabs": 12},
            "run": {"equilibration_steps": 2000, "production_steps": 8000, "blocks": 8,
                    "trajectory_every": 0, "checkpoint_every": 0}}

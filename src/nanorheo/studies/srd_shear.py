@@ -113,9 +113,9 @@ def results(job: ShearRun, status: str = "complete") -> dict:
         "dt": cfg.dt,
         "inputs": cfg.model_dump(mode="json"),
         "theory": th.to_dict(),
-        "measured": {
-            "kT_final": {"value": sim.state.temperature(), "stderr": None, "units": "kT"},
-        },
+        "final_state": {"kT": sim.state.temperature(),
+                        "momentum": sim.state.momentum().tolist()},
+        "measured": {},
     }
     if job.viscosity is not None and len(job.viscosity.flux) >= 2:
         v = job.viscosity

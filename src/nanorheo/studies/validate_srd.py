@@ -60,8 +60,10 @@ VISCOSITY_CASES = {
 
 
 #: Couette flow between walls at -U/2 and +U/2 (shear rate 0.05 / tau) with the same fluid as
-#: viscosity-random-0.1; the MBS thermostat removes the viscous heating the walls cause.
-COUETTE_CASE = {"srd": {"mean_free_path": 0.1, "thermostat": "mbs"},
+#: viscosity-random-0.1 (no thermostat, as there: the MBS cell thermostat itself raises eta by
+#: ~4.7 % at lambda = 0.1, measured alike with Müller-Plathe and Couette, see docs/srd.md). The
+#: virtual wall particles at kT carry the viscous heat out; the mean kT ends ~12 % high.
+COUETTE_CASE = {"srd": {"mean_free_path": 0.1},
                 "shear": {"method": "couette", "wall_velocity": 1.0},
                 "run": {"equilibration_steps": 5000, "production_steps": 100000}}
 
