@@ -1,16 +1,23 @@
 """Every shipped example loads and runs (shortened)."""
 
+import tomllib
 from pathlib import Path
 
 import pytest
 
+from nanorheo import cli
 from nanorheo.io import config as cfg
 from nanorheo.studies import srd_shear
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 
 
-@pytest.mark.parametrize("path", sorted(EXAMPLES.glob("*.toml")), ids=lambda p: p.name)
+def _is_suspension(path) -> bool:
+    return "suspension" in tomllib.loads(path.read_text())
+
+
+@pytest.mark.parametrize("path", [p for p in sorted(EXAMPLES.glob("*.toml"))
+                                  if not _is_suspension(p)], ids=lambda p: p.name)
 def test_toml_example_runs(path):
     config = cfg.load(path)
     short = cfg.parse({**config.model_dump(mode="json"),
@@ -31,3 +38,10 @@ def test_python_example_runs(capsys):
 
 def test_default_example_is_the_builtin_default():
     assert cfg.load(EXAMPLES / "srd_viscosity.toml") == cfg.default()
+
+
+@pytest.mark.parametrize("path", [p for p in sorted(EXAMPLES.glob("*.toml"))
+                                  if _is_suspension(p)], ids=lambda p: p.name)
+def test_suspension_example_designs(path, capsys):
+    assert cli.main(["design", "srd", str(path)]) == 0
+    assert "dt = " in capsys.readouterr().out

@@ -1,4 +1,4 @@
-"""Command line: ``nanorheo run | theory | bench | validate``."""
+"""Command line: ``nanorheo run | theory | design | bench | validate``."""
 
 from __future__ import annotations
 
@@ -51,6 +51,29 @@ def _parser() -> argparse.ArgumentParser:
     bs.add_argument("--repeats", type=int, default=3, help="timed repeats (median reported)")
     bs.add_argument("--no-lammps", action="store_true", help="skip the LAMMPS run")
     bs.add_argument("--json", action="store_true")
+
+    d = sub.add_parser("design", help="map a real suspension onto solver parameters")
+    dsub = d.add_subparsers(dest="solver", required=True)
+    ds = dsub.add_parser("srd", help="SRD parameters by the report's rules (a0 = R/2, ...)")
+    ds.add_argument("config", nargs="?", help="TOML file with a [suspension] table")
+    ds.add_argument("--radius", help="colloid radius, e.g. 195nm")
+    ds.add_argument("--diameter", help="colloid diameter, e.g. 390nm")
+    ds.add_argument("--solvent", help="tabulated solvent (water)")
+    ds.add_argument("--temperature", help="e.g. 298K")
+    ds.add_argument("--phi", type=float, help="volume fraction")
+    ds.add_argument("--zeta", help="surface (zeta) potential, e.g. 33mV")
+    ds.add_argument("--debye-length", dest="debye_length", help="e.g. 4.4nm")
+    ds.add_argument("--hamaker", help="Hamaker constant, e.g. 1e-20J")
+    ds.add_argument("--solvent-viscosity", dest="solvent_viscosity", help="e.g. 0.89mPa*s")
+    ds.add_argument("--solvent-density", dest="solvent_density", help="e.g. 997kg/m^3")
+    ds.add_argument("--shear-rate", dest="shear_rates", type=float, nargs="+",
+                    help="shear rates [1/s]")
+    ds.add_argument("--M", type=float, default=5.0, help="SRD particles per cell (3..6)")
+    ds.add_argument("--lambda", dest="mean_free_path", type=float, default=0.6,
+                    help="mean free path / a0 (report: 0.6)")
+    ds.add_argument("--rule", choices=["srd", "random-axis", "lammps"], default="srd")
+    ds.add_argument("--slip", action="store_true", help="match slip Stokes-Einstein (4 pi)")
+    ds.add_argument("--json", action="store_true")
 
     v = sub.add_parser("validate", help="physics validation suites")
     vsub = v.add_subparsers(dest="solver", required=True)
@@ -132,6 +155,40 @@ def _cmd_bench(args) -> int:
     return 0
 
 
+def _cmd_design(args) -> int:
+    import tomllib
+
+    from nanorheo.design import report
+    from nanorheo.design.physical import QUANTITIES, parse_suspension
+    from nanorheo.design.srd import design
+
+    table: dict = {}
+    if args.config:
+        try:
+            with open(args.config, "rb") as f:
+                table = dict(tomllib.load(f).get("suspension", {}))
+        except FileNotFoundError:
+            raise NanorheoError(f"config = {args.config!r}: file not found") from None
+        except tomllib.TOMLDecodeError as err:
+            raise NanorheoError(f"config = {args.config!r}: malformed TOML: {err}") from None
+    for key in (*QUANTITIES, "solvent", "phi", "shear_rates"):
+        value = getattr(args, key, None)
+        if value is not None:
+            table[key] = value
+    if "radius" in table and "diameter" in table and args.radius:
+        table.pop("diameter")
+    shear_rates = table.pop("shear_rates", ())
+    sus = parse_suspension(table)
+    d = design(sus, M=args.M, mean_free_path=args.mean_free_path,
+               rule="lammps" if args.rule == "lammps" else "random-axis",
+               no_slip=not args.slip, shear_rates=shear_rates)
+    if args.json:
+        print(json.dumps(d.to_dict(), indent=2))
+    else:
+        print(report.srd_text(d))
+    return 0
+
+
 def _cmd_validate(args) -> int:
     from nanorheo.studies import validate_srd
 
@@ -153,7 +210,7 @@ def main(argv: list[str] | None = None) -> int:
         print(__version__)
         return 0
     commands = {"run": _cmd_run, "theory": _cmd_theory, "bench": _cmd_bench,
-                "validate": _cmd_validate}
+                "design": _cmd_design, "validate": _cmd_validate}
     if args.command is None:
         _parser().print_help()
         return 2

@@ -1,0 +1,1 @@
+"""Parameter design: map a real suspension onto a solver's reduced parameters and back to SI."""
