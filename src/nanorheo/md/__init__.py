@@ -1,0 +1,1 @@
+"""Particle dynamics: pair potentials of colloids and solvent (explicit-solvent MD comes later)."""

@@ -1,0 +1,120 @@
+"""Pair potentials of colloids and Lennard-Jones particles: energy and dU/dr, as numba scalars.
+
+Each function returns ``(U, dUdr)`` at centre distance r; the force on particle i from j is
+-dUdr (r_i - r_j)/r. The forms follow the LAMMPS documentation so results can be compared one to
+one (tests cross-check them against LAMMPS ``pair_write`` when LAMMPS is installed):
+
+- ``lj``: 4 eps [(sigma/r)^12 - (sigma/r)^6]; WCA is lj cut at 2^(1/6) sigma and shifted by +eps.
+- ``colloid_colloid``: two spheres of radii a1, a2 made of LJ material, integrated (Everaers &
+  Ejtehadi, PRE 67, 041710 (2003), doi:10.1103/PhysRevE.67.041710; LAMMPS ``pair_style
+  colloid``): U = U_A + U_R with the Hamaker attraction
+  U_A = -(A/6) [2a1a2/(r^2-(a1+a2)^2) + 2a1a2/(r^2-(a1-a2)^2) + ln((r^2-(a1+a2)^2)/(r^2-(a1-a2)^2))]
+  and the integrated repulsion
+  U_R = (A/37800) (sigma^6/r) sum_k c_k (r^2 + b_k r + e_k)/(r + q_k)^7.
+- ``colloid_solvent``: an LJ particle and a sphere of radius a:
+  U = 2 a^3 sigma^3 A / (9 (a^2 - r^2)^3) [1 - (5a^6 + 45a^4 r^2 + 63a^2 r^4 + 15 r^6) sigma^6
+  / (15 (a - r)^6 (a + r)^6)].
+- ``yukawa_colloid``: (A/kappa) exp(-kappa (r - (r_i + r_j))) (LAMMPS ``yukawa/colloid``).
+- ``hamaker``: U_A alone (van der Waals of two spheres, Hamaker 1937); with ``yukawa_colloid``
+  it is the DLVO potential.
+"""
+
+from __future__ import annotations
+
+import math
+
+from numba import njit
+
+
+@njit(cache=True)
+def lj(r, eps, sigma):
+    """Lennard-Jones 12-6: (U, dU/dr)."""
+    sr6 = (sigma / r) ** 6
+    u = 4.0 * eps * (sr6 * sr6 - sr6)
+    return u, -24.0 * eps * (2.0 * sr6 * sr6 - sr6) / r
+
+
+@njit(cache=True)
+def wca(r, eps, sigma):
+    """Weeks–Chandler–Andersen: LJ cut at 2^(1/6) sigma and shifted up by eps (0 beyond)."""
+    if r >= 2.0 ** (1.0 / 6.0) * sigma:
+        return 0.0, 0.0
+    u, du = lj(r, eps, sigma)
+    return u + eps, du
+
+
+@njit(cache=True)
+def hamaker(r, A, a1, a2):
+    """van der Waals attraction of two spheres of radii a1, a2 [length], Hamaker constant A."""
+    s2 = (a1 + a2) ** 2
+    d2 = (a1 - a2) ** 2
+    p = 2.0 * a1 * a2
+    r2 = r * r
+    xs = r2 - s2
+    xd = r2 - d2
+    u = -A / 6.0 * (p / xs + p / xd + math.log(xs / xd))
+    du = -A / 6.0 * (-2.0 * r * p / (xs * xs) - 2.0 * r * p / (xd * xd) + 2.0 * r / xs
+                     - 2.0 * r / xd)
+    return u, du
+
+
+@njit(cache=True, inline="always")
+def _rep_term(r, c, b, e, q):
+    """c (r^2 + b r + e) / (r + q)^7 and its r-derivative."""
+    x = r + q
+    x7 = x**7
+    num = r * r + b * r + e
+    return c * num / x7, c * ((2.0 * r + b) / x7 - 7.0 * num / (x7 * x))
+
+
+@njit(cache=True)
+def colloid_colloid(r, A, sigma, a1, a2):
+    """Integrated LJ sphere–sphere potential (LAMMPS ``colloid``, both radii > 0)."""
+    s = a1 + a2
+    d = a1 - a2
+    e_plus = 6.0 * (a1 * a1 + 7.0 * a1 * a2 + a2 * a2)
+    e_minus = 6.0 * (a1 * a1 - 7.0 * a1 * a2 + a2 * a2)
+    g = 0.0
+    dg = 0.0
+    for c, b, e, q in ((1.0, -7.0 * s, e_plus, -s), (1.0, 7.0 * s, e_plus, s),
+                       (-1.0, 7.0 * d, e_minus, d), (-1.0, -7.0 * d, e_minus, -d)):
+        t, dt = _rep_term(r, c, b, e, q)
+        g += t
+        dg += dt
+    k = A * sigma**6 / 37800.0
+    ur = k * g / r
+    dur = k * (dg / r - g / (r * r))
+    ua, dua = hamaker(r, A, a1, a2)
+    return ua + ur, dua + dur
+
+
+@njit(cache=True)
+def colloid_solvent(r, A, sigma, a):
+    """An LJ particle at distance r from the centre of a sphere of radius a (LAMMPS ``colloid``)."""
+    w = a * a - r * r
+    r2 = r * r
+    a2 = a * a
+    c = 2.0 * a**3 * sigma**3 * A / 9.0
+    n = 5.0 * a2**3 + 45.0 * a2 * a2 * r2 + 63.0 * a2 * r2 * r2 + 15.0 * r2**3
+    dn = 90.0 * a2 * a2 * r + 252.0 * a2 * r2 * r + 90.0 * r2 * r2 * r
+    s6 = sigma**6
+    w3 = w**3
+    w9 = w3**3
+    u = c / w3 - c * s6 * n / (15.0 * w9)
+    du = 6.0 * c * r / (w3 * w) - c * s6 / 15.0 * (dn / w9 + 18.0 * r * n / (w9 * w))
+    return u, du
+
+
+@njit(cache=True)
+def yukawa_colloid(r, A, kappa, ri, rj):
+    """Screened Coulomb repulsion of two colloids (LAMMPS ``yukawa/colloid``)."""
+    ex = math.exp(-kappa * (r - (ri + rj)))
+    return A / kappa * ex, -A * ex
+
+
+@njit(cache=True)
+def dlvo(r, A_yukawa, kappa, A_hamaker, a1, a2):
+    """DLVO: screened-Coulomb repulsion plus Hamaker attraction of two spheres."""
+    u1, d1 = yukawa_colloid(r, A_yukawa, kappa, a1, a2)
+    u2, d2 = hamaker(r, A_hamaker, a1, a2)
+    return u1 + u2, d1 + d2
