@@ -1,0 +1,217 @@
+"""numba kernels of colloid dynamics: cell-list neighbour lists and pair forces.
+
+Neighbour lists are full (each pair stored for both particles, in CSR form) so the force loop
+over particles is race-free and its sums run in a fixed order: forces are bit-identical for any
+thread count.
+"""
+
+import math
+
+import numpy as np
+from numba import njit, prange
+
+from nanorheo.md import pair
+
+KIND_WCA = 0
+KIND_LJ = 1
+KIND_COLLOID = 2
+KIND_YUKAWA = 3
+KIND_DLVO = 4
+
+
+@njit(cache=True, inline="always")
+def _min_image(d, L):
+    return d - L * math.floor(d / L + 0.5)
+
+
+@njit(cache=True)
+def _cell_coords(x, L, ncell):
+    n = x.shape[0]
+    cc = np.empty((n, 3), dtype=np.int64)
+    for i in range(n):
+        for k in range(3):
+            c = int(x[i, k] / L[k] * ncell[k])
+            cc[i, k] = min(max(c, 0), ncell[k] - 1)
+    return cc
+
+
+@njit(parallel=True, cache=True)
+def neighbor_list(x, L, rcut, ncell):
+    """Full neighbour list in CSR form: the neighbours of i are ``neigh[start[i]:start[i+1]]``
+    (all j != i with minimum-image distance < rcut, in increasing j). ``ncell`` (3,) cells per
+    axis, each at least rcut wide (or 1 cell: then all pairs are checked).
+    """
+    n = x.shape[0]
+    cc = _cell_coords(x, L, ncell)
+    ncells = ncell[0] * ncell[1] * ncell[2]
+    flat = (cc[:, 2] * ncell[1] + cc[:, 1]) * ncell[0] + cc[:, 0]
+    order = np.argsort(flat, kind="mergesort")
+    cstart = np.zeros(ncells + 1, dtype=np.int64)
+    for i in range(n):
+        cstart[flat[i] + 1] += 1
+    for c in range(ncells):
+        cstart[c + 1] += cstart[c]
+    rc2 = rcut * rcut
+    counts = np.zeros(n, dtype=np.int64)
+    for phase in range(2):
+        if phase == 1:
+            start = np.zeros(n + 1, dtype=np.int64)
+            for i in range(n):
+                start[i + 1] = start[i] + counts[i]
+            neigh = np.empty(start[n], dtype=np.int64)
+        for i in prange(n):
+            k = 0
+            base = start[i] if phase == 1 else 0
+            # visit each distinct neighbouring cell once (small grids wrap onto themselves)
+            seen = np.full(27, -1, dtype=np.int64)
+            nseen = 0
+            for dz in range(-1, 2):
+                for dy in range(-1, 2):
+                    for dx in range(-1, 2):
+                        cx = (cc[i, 0] + dx) % ncell[0]
+                        cy = (cc[i, 1] + dy) % ncell[1]
+                        cz = (cc[i, 2] + dz) % ncell[2]
+                        c = (cz * ncell[1] + cy) * ncell[0] + cx
+                        dup = False
+                        for s in range(nseen):
+                            if seen[s] == c:
+                                dup = True
+                        if dup:
+                            continue
+                        seen[nseen] = c
+                        nseen += 1
+                        for q in range(cstart[c], cstart[c + 1]):
+                            j = order[q]
+                            if j == i:
+                                continue
+                            r2 = 0.0
+                            for d in range(3):
+                                dd = _min_image(x[i, d] - x[j, d], L[d])
+                                r2 += dd * dd
+                            if r2 < rc2:
+                                if phase == 1:
+                                    neigh[base + k] = j
+                                k += 1
+            if phase == 0:
+                counts[i] = k
+            else:
+                # increasing j, so the force sums do not depend on the cell visiting order
+                neigh[base:base + k] = np.sort(neigh[base:base + k])
+    return start, neigh
+
+
+@njit(cache=True, inline="always")
+def pair_energy(kind, r, ai, aj, p):
+    """(U, dU/dr) of one pair at distance r, radii ai, aj, parameters p (see ``KIND_*``)."""
+    if kind == KIND_WCA:  # p = (eps, sigma_add): sigma = ai + aj + sigma_add (contact)
+        return pair.wca(r, p[0], ai + aj + p[1])
+    if kind == KIND_LJ:  # p = (eps, sigma)
+        return pair.lj(r, p[0], p[1])
+    if kind == KIND_COLLOID:  # p = (A, sigma)
+        return pair.colloid_colloid(r, p[0], p[1], ai, aj)
+    if kind == KIND_YUKAWA:  # p = (A, kappa)
+        return pair.yukawa_colloid(r, p[0], p[1], ai, aj)
+    # KIND_DLVO: screened Coulomb + integrated LJ (Hamaker + core), p = (A_y, kappa, A_H, sigma)
+    u1, d1 = pair.yukawa_colloid(r, p[0], p[1], ai, aj)
+    u2, d2 = pair.colloid_colloid(r, p[2], p[3], ai, aj)
+    return u1 + u2, d1 + d2
+
+
+@njit(parallel=True, cache=True)
+def pair_forces(x, L, radius, start, neigh, kind, params, rcut, shift, forces, energy):
+    """Forces (N, 3) and per-particle energies (N,) (half of each pair energy, shifted by
+    ``shift`` so U(rcut) = 0) from a full neighbour list; pairs beyond ``rcut`` are skipped.
+    Returns the largest overlap measure (the smallest r / (a_i + a_j)) to flag overlaps."""
+    n = x.shape[0]
+    rc2 = rcut * rcut
+    closest = np.full(n, np.inf)
+    for i in prange(n):
+        fx = 0.0
+        fy = 0.0
+        fz = 0.0
+        e = 0.0
+        for q in range(start[i], start[i + 1]):
+            j = neigh[q]
+            dx = _min_image(x[i, 0] - x[j, 0], L[0])
+            dy = _min_image(x[i, 1] - x[j, 1], L[1])
+            dz = _min_image(x[i, 2] - x[j, 2], L[2])
+            r2 = dx * dx + dy * dy + dz * dz
+            if r2 >= rc2:
+                continue
+            r = math.sqrt(r2)
+            closest[i] = min(closest[i], r / (radius[i] + radius[j]))
+            u, du = pair_energy(kind, r, radius[i], radius[j], params)
+            fx -= du * dx / r
+            fy -= du * dy / r
+            fz -= du * dz / r
+            e += 0.5 * (u - shift)
+        forces[i, 0] = fx
+        forces[i, 1] = fy
+        forces[i, 2] = fz
+        energy[i] = e
+    return closest.min() if n else np.inf
+
+
+@njit(parallel=True, cache=True)
+def overlap_push(x, L, radius, start, neigh, step, dx_out):
+    """One steepest-descent step of the harmonic overlap energy sum (a_i + a_j - r)^2 / 2:
+    dx_out[i] = step * sum_j overlap_ij (r_i - r_j)/r. Returns the largest overlap."""
+    n = x.shape[0]
+    worst = np.zeros(n)
+    for i in prange(n):
+        sx = 0.0
+        sy = 0.0
+        sz = 0.0
+        for q in range(start[i], start[i + 1]):
+            j = neigh[q]
+            dx = _min_image(x[i, 0] - x[j, 0], L[0])
+            dy = _min_image(x[i, 1] - x[j, 1], L[1])
+            dz = _min_image(x[i, 2] - x[j, 2], L[2])
+            r = math.sqrt(dx * dx + dy * dy + dz * dz)
+            ov = radius[i] + radius[j] - r
+            if ov > 0.0 and r > 0.0:
+                worst[i] = max(worst[i], ov)
+                sx += ov * dx / r
+                sy += ov * dy / r
+                sz += ov * dz / r
+        dx_out[i, 0] = step * sx
+        dx_out[i, 1] = step * sy
+        dx_out[i, 2] = step * sz
+    return worst.max() if n else 0.0
+
+
+@njit(parallel=True, cache=True)
+def inside_spheres(points, centers, radius, L, ncell):
+    """mask[i] = point i lies inside (distance < radius) any of the spheres (minimum image).
+    Spheres are binned in ``ncell`` cells per axis, each at least as wide as the largest
+    diameter."""
+    ns = centers.shape[0]
+    cc = _cell_coords(centers, L, ncell)
+    ncells = ncell[0] * ncell[1] * ncell[2]
+    flat = (cc[:, 2] * ncell[1] + cc[:, 1]) * ncell[0] + cc[:, 0]
+    order = np.argsort(flat, kind="mergesort")
+    cstart = np.zeros(ncells + 1, dtype=np.int64)
+    for s in range(ns):
+        cstart[flat[s] + 1] += 1
+    for c in range(ncells):
+        cstart[c + 1] += cstart[c]
+    n = points.shape[0]
+    mask = np.zeros(n, dtype=np.bool_)
+    for i in prange(n):
+        px = [0, 0, 0]
+        for k in range(3):
+            px[k] = min(max(int(points[i, k] / L[k] * ncell[k]), 0), ncell[k] - 1)
+        for dz in range(-1, 2):
+            for dy in range(-1, 2):
+                for dx in range(-1, 2):
+                    c = ((((px[2] + dz) % ncell[2]) * ncell[1] + (px[1] + dy) % ncell[1])
+                         * ncell[0] + (px[0] + dx) % ncell[0])
+                    for q in range(cstart[c], cstart[c + 1]):
+                        s = order[q]
+                        r2 = 0.0
+                        for d in range(3):
+                            dd = _min_image(points[i, d] - centers[s, d], L[d])
+                            r2 += dd * dd
+                        if r2 < radius[s] * radius[s]:
+                            mask[i] = True
+    return mask

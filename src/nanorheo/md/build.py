@@ -1,0 +1,104 @@
+"""Builders of colloid suspensions: random non-overlapping packings, solvent around them."""
+
+from __future__ import annotations
+
+import math
+import warnings
+
+import numpy as np
+
+from nanorheo.core.box import Box
+from nanorheo.core.errors import SimulationError, require
+from nanorheo.md import _kernels
+from nanorheo.md.nlist import NeighborList
+
+RANDOM_CLOSE_PACKING = 0.64
+
+
+def volume_fraction(box: Box, radii: np.ndarray) -> float:
+    """phi = sum (4/3) pi a^3 / V."""
+    return float(4.0 / 3.0 * math.pi * (np.asarray(radii) ** 3).sum() / box.volume)
+
+
+def count_for_phi(box: Box, radius: float, phi: float) -> int:
+    """Number of spheres of ``radius`` closest to volume fraction ``phi`` in ``box``."""
+    return int(round(phi * box.volume / (4.0 / 3.0 * math.pi * radius**3)))
+
+
+def check_no_overlap(positions: np.ndarray, radii: np.ndarray, box: Box) -> None:
+    """Raise a one-line error naming the first overlapping pair (centre distance < a_i + a_j)."""
+    nl = NeighborList(2.0 * float(np.max(radii)), skin=0.0)
+    nl.update(positions, box, force=True)
+    L = box.lengths
+    for i in range(len(positions)):
+        for j in nl.neigh[nl.start[i]:nl.start[i + 1]]:
+            if j <= i:
+                continue
+            d = positions[i] - positions[j]
+            d -= L * np.round(d / L)
+            r = float(np.sqrt(d @ d))
+            if r < radii[i] + radii[j]:
+                require(False, "colloids", f"{i} and {j}",
+                        f"overlap: centre distance {r:.6g} < a_i + a_j = {radii[i] + radii[j]:.6g}")
+
+
+def random_packing(box: Box, radius: float, phi: float | None = None, n: int | None = None,
+                   seed: int = 0, max_iterations: int = 20000) -> np.ndarray:
+    """Positions (n, 3) of non-overlapping spheres of ``radius`` at random in ``box``.
+
+    Random centres, then overlaps are removed by steepest descent on the harmonic overlap
+    energy sum (2a - r)^2 / 2 (the radii inflated by 1e-6 during the descent, so the result has
+    a margin). Works up to phi ~ 0.55; random close packing (0.64) is the hard limit.
+    """
+    require((phi is None) != (n is None), "packing", (phi, n), "give exactly one of phi and n")
+    require(radius > 0, "colloid radius", radius, "must be > 0")
+    if n is None:
+        require(0 < phi < RANDOM_CLOSE_PACKING, "phi", phi,
+                f"must be in (0, {RANDOM_CLOSE_PACKING}) (random close packing)")
+        n = count_for_phi(box, radius, phi)
+    phi_actual = volume_fraction(box, np.full(n, radius))
+    require(phi_actual < RANDOM_CLOSE_PACKING, "phi", round(phi_actual, 4),
+            f"must be < {RANDOM_CLOSE_PACKING} (random close packing)")
+    require(min(box.lengths) > 2 * radius, "box", box.lengths.tolist(),
+            f"every edge must exceed the colloid diameter {2 * radius}")
+    if phi_actual > 0.55:
+        warnings.warn(f"phi = {phi_actual:.3f} > 0.55: random packing may not converge",
+                      stacklevel=2)
+    rg = np.random.default_rng(seed)
+    x = rg.random((n, 3)) * box.lengths
+    grow = np.full(n, radius * (1.0 + 1e-6))
+    nl = NeighborList(2.0 * grow[0], skin=0.5 * radius)
+    step = np.empty_like(x)
+    worst = np.inf
+    for _ in range(max_iterations):
+        nl.update(x, box)
+        worst = _kernels.overlap_push(x, box.lengths, grow, nl.start, nl.neigh, 0.5, step)
+        if worst <= 1e-7 * radius:  # inside the 1e-6 margin: the true spheres do not touch
+            break
+        x += step
+        box.wrap(x)
+    else:
+        raise SimulationError(f"random packing at phi = {phi_actual:.3f} did not converge in "
+                              f"{max_iterations} iterations (largest overlap {worst:.3g})")
+    check_no_overlap(x, np.full(n, radius), box)
+    return x
+
+
+def solvent_outside(box: Box, centers: np.ndarray, radii: np.ndarray, density: float,
+                    a0: float = 1.0, seed: int = 0) -> np.ndarray:
+    """SRD particle positions uniform in the box outside the spheres, ``density`` per a0^3 of
+    free volume (so M per cell on average where a cell is not covered)."""
+    require(density > 0, "density", density, "must be > 0")
+    free = box.volume - 4.0 / 3.0 * math.pi * float((np.asarray(radii) ** 3).sum())
+    n_target = int(round(density * free / a0**3))
+    rg = np.random.default_rng(seed)
+    ncell = np.maximum(1, np.floor(box.lengths / (2.0 * float(np.max(radii))))).astype(np.int64)
+    kept = []
+    have = 0
+    while have < n_target:
+        trial = rg.random((int(1.2 * (n_target - have)) + 16, 3)) * box.lengths
+        outside = trial[~_kernels.inside_spheres(trial, centers, np.asarray(radii, float),
+                                                 box.lengths, ncell)]
+        kept.append(outside[: n_target - have])
+        have += len(kept[-1])
+    return np.concatenate(kept)

@@ -1,0 +1,40 @@
+"""Neighbour lists of colloids by cell lists (full lists, CSR form, with a Verlet skin)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from nanorheo.core.box import Box
+from nanorheo.core.errors import require
+from nanorheo.md import _kernels
+
+
+class NeighborList:
+    """Pairs closer than ``rcut + skin``, rebuilt when a particle moved more than skin/2.
+
+    ``start``, ``neigh``: the neighbours of i are ``neigh[start[i]:start[i+1]]``.
+    """
+
+    def __init__(self, rcut: float, skin: float = 0.3):
+        require(rcut > 0, "nlist.rcut", rcut, "must be > 0")
+        require(skin >= 0, "nlist.skin", skin, "must be >= 0")
+        self.rcut, self.skin = float(rcut), float(skin)
+        self._x0: np.ndarray | None = None
+        self.builds = 0
+
+    def cells(self, box: Box) -> np.ndarray:
+        r = self.rcut + self.skin
+        return np.maximum(1, np.floor(box.lengths / r)).astype(np.int64)
+
+    def update(self, x: np.ndarray, box: Box, force: bool = False) -> bool:
+        """Rebuild if needed; returns whether it was rebuilt."""
+        if not force and self._x0 is not None and self._x0.shape == x.shape:
+            d = x - self._x0
+            d -= box.lengths * np.round(d / box.lengths)
+            if (d * d).sum(axis=1).max(initial=0.0) < (0.5 * self.skin) ** 2:
+                return False
+        self.start, self.neigh = _kernels.neighbor_list(x, box.lengths, self.rcut + self.skin,
+                                                        self.cells(box))
+        self._x0 = x.copy()
+        self.builds += 1
+        return True

@@ -1,0 +1,58 @@
+"""Pair potentials as objects: choose a form, give parameters, compute forces on colloids."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from nanorheo.core.box import Box
+from nanorheo.core.errors import require
+from nanorheo.md import _kernels
+from nanorheo.md.nlist import NeighborList
+
+FORMS = {"wca": (_kernels.KIND_WCA, ("eps", "sigma_add")),
+         "lj": (_kernels.KIND_LJ, ("eps", "sigma")),
+         "colloid": (_kernels.KIND_COLLOID, ("A", "sigma")),
+         "yukawa": (_kernels.KIND_YUKAWA, ("A", "kappa")),
+         "dlvo": (_kernels.KIND_DLVO, ("A_yukawa", "kappa", "A_hamaker", "sigma"))}
+
+
+class PairPotential:
+    """One pair form for all colloid pairs, cut at ``rcut`` (centre distance) and shifted so
+    U(rcut) = 0 (``shift``; the force is not shifted).
+
+    Forms and parameters (see :mod:`nanorheo.md.pair`): ``wca`` (eps, sigma_add: contact at
+    a_i + a_j + sigma_add, cut at 2^(1/6) of that), ``lj`` (eps, sigma), ``colloid``
+    (A, sigma: Everaers–Ejtehadi), ``yukawa`` (A, kappa), ``dlvo`` (A_yukawa, kappa, A_hamaker,
+    sigma: yukawa/colloid + colloid, the report's DLVO).
+    """
+
+    def __init__(self, form: str, rcut: float, shift: bool = True, **params):
+        require(form in FORMS, "potential.form", form, f"must be one of {list(FORMS)}")
+        kind, names = FORMS[form]
+        missing = [p for p in names if p not in params]
+        extra = [p for p in params if p not in names]
+        require(not missing and not extra, f"potential.{form}", sorted(params),
+                f"needs exactly the parameters {list(names)}")
+        require(rcut > 0, "potential.rcut", rcut, "must be > 0")
+        self.form, self.kind, self.rcut, self.shift = form, kind, float(rcut), bool(shift)
+        self.params = np.array([float(params[p]) for p in names])
+
+    def energy(self, r: float, ai: float, aj: float) -> tuple[float, float]:
+        """(U, dU/dr) of one pair, unshifted."""
+        return _kernels.pair_energy(self.kind, float(r), float(ai), float(aj), self.params)
+
+    def compute(self, x: np.ndarray, radius: np.ndarray, box: Box, nlist: NeighborList,
+                forces: np.ndarray, energy: np.ndarray) -> float:
+        """Fill forces (N, 3) and per-particle energies (N,); returns min r/(a_i + a_j)."""
+        nlist.update(x, box)
+        shift = 0.0
+        if self.shift and self.form != "wca":
+            a = float(radius.max()) if len(radius) else 0.0
+            shift = self.energy(self.rcut, a, a)[0]
+        rcut = self.rcut
+        if self.form == "wca":
+            rcut = 2.0 ** (1.0 / 6.0) * (2.0 * float(radius.max()) + self.params[1])
+            require(rcut <= self.rcut * (1 + 1e-12), "potential.rcut", self.rcut,
+                    f"must be >= the WCA range 2^(1/6) (2 a + sigma_add) = {rcut:.6g}")
+        return _kernels.pair_forces(x, box.lengths, radius, nlist.start, nlist.neigh, self.kind,
+                                    self.params, rcut, shift, forces, energy)
