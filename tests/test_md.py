@@ -8,8 +8,7 @@ import pytest
 from nanorheo import Box, Simulation, Species, State
 from nanorheo.core.errors import ConfigError, SimulationError
 from nanorheo.md import _kernels, pair
-from nanorheo.md.build import (check_no_overlap, random_packing, solvent_outside,
-                               volume_fraction)
+from nanorheo.md.build import check_no_overlap, random_packing, solvent_outside, volume_fraction
 from nanorheo.md.integrate import VelocityVerlet
 from nanorheo.md.nlist import NeighborList
 from nanorheo.md.potential import PairPotential
