@@ -35,6 +35,22 @@ def _cell_coords(x, L, ncell):
     return cc
 
 
+@njit(cache=True)
+def _bin(x, L, ncell):
+    """Cell list of positions: (cell coordinates (N, 3), indices sorted by flat cell (stable),
+    cell starts (ncells + 1)) for ``ncell`` cells per axis."""
+    cc = _cell_coords(x, L, ncell)
+    ncells = ncell[0] * ncell[1] * ncell[2]
+    flat = (cc[:, 2] * ncell[1] + cc[:, 1]) * ncell[0] + cc[:, 0]
+    order = np.argsort(flat, kind="mergesort")
+    cstart = np.zeros(ncells + 1, dtype=np.int64)
+    for i in range(x.shape[0]):
+        cstart[flat[i] + 1] += 1
+    for c in range(ncells):
+        cstart[c + 1] += cstart[c]
+    return cc, order, cstart
+
+
 @njit(parallel=True, cache=True)
 def neighbor_list(x, L, rcut, ncell):
     """Full neighbour list in CSR form: the neighbours of i are ``neigh[start[i]:start[i+1]]``
@@ -42,15 +58,7 @@ def neighbor_list(x, L, rcut, ncell):
     axis, each at least rcut wide (or 1 cell: then all pairs are checked).
     """
     n = x.shape[0]
-    cc = _cell_coords(x, L, ncell)
-    ncells = ncell[0] * ncell[1] * ncell[2]
-    flat = (cc[:, 2] * ncell[1] + cc[:, 1]) * ncell[0] + cc[:, 0]
-    order = np.argsort(flat, kind="mergesort")
-    cstart = np.zeros(ncells + 1, dtype=np.int64)
-    for i in range(n):
-        cstart[flat[i] + 1] += 1
-    for c in range(ncells):
-        cstart[c + 1] += cstart[c]
+    cc, order, cstart = _bin(x, L, ncell)
     rc2 = rcut * rcut
     counts = np.zeros(n, dtype=np.int64)
     for phase in range(2):
@@ -185,16 +193,7 @@ def inside_spheres(points, centers, radius, L, ncell):
     """mask[i] = point i lies inside (distance < radius) any of the spheres (minimum image).
     Spheres are binned in ``ncell`` cells per axis, each at least as wide as the largest
     diameter."""
-    ns = centers.shape[0]
-    cc = _cell_coords(centers, L, ncell)
-    ncells = ncell[0] * ncell[1] * ncell[2]
-    flat = (cc[:, 2] * ncell[1] + cc[:, 1]) * ncell[0] + cc[:, 0]
-    order = np.argsort(flat, kind="mergesort")
-    cstart = np.zeros(ncells + 1, dtype=np.int64)
-    for s in range(ns):
-        cstart[flat[s] + 1] += 1
-    for c in range(ncells):
-        cstart[c + 1] += cstart[c]
+    _, order, cstart = _bin(centers, L, ncell)
     n = points.shape[0]
     mask = np.zeros(n, dtype=np.bool_)
     for i in prange(n):
