@@ -21,21 +21,24 @@ def wrap_tables(shape, walls_z: bool = False) -> np.ndarray:
 
 
 def bin_offsets(shift, a0: float) -> tuple[float, float, float]:
-    """Offsets (ox, oy, oz) of :func:`bin_index` for a grid shifted by ``shift`` [length]."""
-    return tuple(1.0 - float(s) / a0 for s in shift)
+    """Offsets (ox, oy, oz) [length] of :func:`bin_index` for a grid shifted by ``shift``:
+    a0 - shift (a0 each for an unshifted grid)."""
+    return tuple(a0 - float(s) for s in shift)
 
 
 @njit(cache=True)
 def bin_index(px, py, pz, inv_a0, ox, oy, oz, tab):
     """Flat cell index (x fastest) of a wrapped position in the shifted grid.
 
-    With o = 1 - shift/a0 and |shift| <= a0 (so x/a0 + o >= 0 for x in [0, L)), ``int(x/a0 + o)``
-    = floor + 1 of the shifted cell coordinate (x - shift)/a0, in 0..n+1; ``tab``
-    (:func:`wrap_tables`) folds it periodically and scales it by the axis stride. Compiled
-    without fastmath (no FMA contraction) so that every kernel computes bit-identical cells.
+    With o = a0 - shift [length] and |shift| <= a0 (so x + o >= 0 for x in [0, L)),
+    ``int((x + o)/a0)`` = floor + 1 of the shifted cell coordinate (x - shift)/a0, in 0..n+1;
+    ``tab`` (:func:`wrap_tables`) folds it periodically and scales it by the axis stride. The
+    add comes before the multiply, so no kernel can fuse them into an FMA (even one compiled
+    with fastmath contraction, into which this function is inlined): every kernel computes the
+    same cells, bit for bit.
     """
-    return (tab[0, int(px * inv_a0 + ox)] + tab[1, int(py * inv_a0 + oy)]
-            + tab[2, int(pz * inv_a0 + oz)])
+    return (tab[0, int((px + ox) * inv_a0)] + tab[1, int((py + oy) * inv_a0)]
+            + tab[2, int((pz + oz) * inv_a0)])
 
 
 @njit(parallel=True, cache=True)

@@ -60,7 +60,7 @@ class CellGrid:
     def offsets(self, shift=None) -> tuple[float, float, float]:
         """Binning offsets (see :func:`nanorheo.core._kernels.bin_index`) for ``shift``."""
         if shift is None:
-            return (1.0, 1.0, 1.0)
+            return (self.a0, self.a0, self.a0)
         return _kernels.bin_offsets(shift, self.a0)
 
     def bin_into(self, positions: np.ndarray, shift, cell: np.ndarray) -> None:

@@ -453,9 +453,9 @@ def rotate_stream_bin(x, v, img, cell, data, dt, lx, ly, lz, inv_a0, ox, oy, oz,
     wrapped into [0, L) with image counts; ``cell[i]`` <- :func:`bin_index` of the new x with
     offsets (ox, oy, oz) (the next collision's grid). FMA contraction is allowed here: each
     particle always runs through the same (scalar) code, so results stay thread-count
-    independent. With ``walls`` the z axis is bounded by no-slip walls (:func:`_bounce_back`);
-    the x-momentum per unit mass each particle receives from them accumulates in
-    ``bounce_dp[i]`` (top wall +, bottom wall -).
+    independent, and :func:`bin_index` is written so it cannot be contracted. With ``walls``
+    the z axis is bounded by no-slip walls (:func:`_bounce_back`); the x-momentum per unit mass
+    each particle receives from them accumulates in ``bounce_dp[i]`` (top wall +, bottom -).
     """
     for i in prange(x.shape[0]):
         c = cell[i]

@@ -139,7 +139,7 @@ class SRDIntegrator(Integrator):
 
     def _offsets(self, timestep: int) -> tuple[float, float, float]:
         """Binning offsets of the grid of the collision at ``timestep``."""
-        return self.grid.offsets(self.grid_shift(timestep)) if self.shift else (1.0, 1.0, 1.0)
+        return self.grid.offsets(self.grid_shift(timestep) if self.shift else None)
 
     def _cells_valid(self, st, timestep: int) -> bool:
         """Whether ``_cell`` holds the cells of ``timestep``'s collision for these positions."""
@@ -184,7 +184,7 @@ class SRDIntegrator(Integrator):
             rng.key(self._seed, timestep, rng.STREAM_THERMOSTAT), self._rule, self._cos_a,
             self._sin_a, self._thermo, self.kT / self._mass, wall_m, nxy, jb, jt, u_bot, u_top,
             rng.key(self._seed, timestep, rng.STREAM_WALL), self._ubar, self._wall_dp)
-        ox, oy, oz = self._offsets(timestep + 1) if collide_next else (1.0, 1.0, 1.0)
+        ox, oy, oz = self._offsets(timestep + 1) if collide_next else self.grid.offsets(None)
         lx, ly, lz = self._L
         _kernels.rotate_stream_bin(st.positions, st.velocities, st.images, self._cell,
                                    self._data, self.dt, lx, ly, lz, inv_a0, ox, oy, oz, tab,
