@@ -90,14 +90,14 @@ class RunConfig(_Section):
     """Run length, sampling, output and checkpoint intervals (all in steps)."""
 
     equilibration_steps: int = Field(5000, ge=0, le=10**10)
-    production_steps: int = Field(200000, ge=1, le=10**10)
+    production_steps: int = Field(600000, ge=1, le=10**10)
     blocks: int = Field(20, ge=2, le=10**5, description="blocks for the statistical error")
     sample_every: int = Field(10, ge=1, le=10**6, description="steps between profile samples")
     log_every: int = Field(1000, ge=1, le=10**9)
-    trajectory_every: int = Field(10000, ge=0, le=10**9, description="0: no trajectory")
+    trajectory_every: int = Field(25000, ge=0, le=10**9, description="0: no trajectory")
     trajectory_max_particles: int = Field(2000, ge=1, le=10**9,
                                           description="particles written per frame (first ids)")
-    checkpoint_every: int = Field(20000, ge=0, le=10**9, description="0: only at the end")
+    checkpoint_every: int = Field(50000, ge=0, le=10**9, description="0: only at the end")
 
     @model_validator(mode="after")
     def _blocks(self):
@@ -201,6 +201,6 @@ def load(path: str | Path) -> Config:
 
 
 def default() -> Config:
-    """The built-in default: a pure-SRD Müller-Plathe viscosity run (about 1-2 minutes on 2
-    cores; 10 x 10 x 20 cells, M = 5, lambda = 0.1 a0, eta to ~0.6 %)."""
+    """The built-in default: a pure-SRD Müller-Plathe viscosity run (about 1.5 minutes on 2
+    cores; 10 x 10 x 20 cells, M = 5, lambda = 0.1 a0, eta to ~0.3 %)."""
     return Config()
