@@ -17,6 +17,7 @@ KIND_LJ = 1
 KIND_COLLOID = 2
 KIND_YUKAWA = 3
 KIND_DLVO = 4
+KIND_OVERLAP = 5
 
 
 @njit(cache=True, inline="always")
@@ -119,6 +120,9 @@ def pair_energy(kind, r, ai, aj, p):
         return pair.colloid_colloid(r, p[0], p[1], ai, aj)
     if kind == KIND_YUKAWA:  # p = (A, kappa)
         return pair.yukawa_colloid(r, p[0], p[1], ai, aj)
+    if kind == KIND_OVERLAP:  # soft overlap energy (ai + aj - r)^2 / 2 (packing), no p
+        ov = ai + aj - r
+        return (0.5 * ov * ov, -ov) if ov > 0.0 else (0.0, 0.0)
     # KIND_DLVO: screened Coulomb + integrated LJ (Hamaker + core), p = (A_y, kappa, A_H, sigma)
     u1, d1 = pair.yukawa_colloid(r, p[0], p[1], ai, aj)
     u2, d2 = pair.colloid_colloid(r, p[2], p[3], ai, aj)
@@ -158,34 +162,6 @@ def pair_forces(x, L, radius, start, neigh, kind, params, rcut, shift, forces, e
         forces[i, 2] = fz
         energy[i] = e
     return closest.min() if n else np.inf
-
-
-@njit(parallel=True, cache=True)
-def overlap_push(x, L, radius, start, neigh, step, dx_out):
-    """One steepest-descent step of the harmonic overlap energy sum (a_i + a_j - r)^2 / 2:
-    dx_out[i] = step * sum_j overlap_ij (r_i - r_j)/r. Returns the largest overlap."""
-    n = x.shape[0]
-    worst = np.zeros(n)
-    for i in prange(n):
-        sx = 0.0
-        sy = 0.0
-        sz = 0.0
-        for q in range(start[i], start[i + 1]):
-            j = neigh[q]
-            dx = _min_image(x[i, 0] - x[j, 0], L[0])
-            dy = _min_image(x[i, 1] - x[j, 1], L[1])
-            dz = _min_image(x[i, 2] - x[j, 2], L[2])
-            r = math.sqrt(dx * dx + dy * dy + dz * dz)
-            ov = radius[i] + radius[j] - r
-            if ov > 0.0 and r > 0.0:
-                worst[i] = max(worst[i], ov)
-                sx += ov * dx / r
-                sy += ov * dy / r
-                sz += ov * dz / r
-        dx_out[i, 0] = step * sx
-        dx_out[i, 1] = step * sy
-        dx_out[i, 2] = step * sz
-    return worst.max() if n else 0.0
 
 
 @njit(parallel=True, cache=True)

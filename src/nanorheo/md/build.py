@@ -47,8 +47,9 @@ def random_packing(box: Box, radius: float, phi: float | None = None, n: int | N
     """Positions (n, 3) of non-overlapping spheres of ``radius`` at random in ``box``.
 
     Random centres, then overlaps are removed by steepest descent on the harmonic overlap
-    energy sum (2a - r)^2 / 2 (the radii inflated by 1e-6 during the descent, so the result has
-    a margin). Works up to phi ~ 0.55; random close packing (0.64) is the hard limit.
+    energy sum (2a - r)^2 / 2 (pair form ``KIND_OVERLAP``), the radii inflated by 1e-6 during
+    the descent so the result has a margin. Works up to phi ~ 0.55; random close packing
+    (0.64) is the hard limit.
     """
     require((phi is None) != (n is None), "packing", (phi, n), "give exactly one of phi and n")
     require(radius > 0, "colloid radius", radius, "must be > 0")
@@ -68,14 +69,19 @@ def random_packing(box: Box, radius: float, phi: float | None = None, n: int | N
     x = rg.random((n, 3)) * box.lengths
     grow = np.full(n, radius * (1.0 + 1e-6))
     nl = NeighborList(2.0 * grow[0], skin=0.5 * radius)
-    step = np.empty_like(x)
+    force = np.empty_like(x)
+    energy = np.empty(n)
+    no_params = np.zeros(1)
     worst = np.inf
     for _ in range(max_iterations):
         nl.update(x, box)
-        worst = _kernels.overlap_push(x, box.lengths, grow, nl.start, nl.neigh, 0.5, step)
+        closest = _kernels.pair_forces(x, box.lengths, grow, nl.start, nl.neigh,
+                                       _kernels.KIND_OVERLAP, no_params, 2.0 * grow[0], 0.0,
+                                       force, energy)
+        worst = 2.0 * grow[0] * (1.0 - min(closest, 1.0))  # largest overlap [length]
         if worst <= 1e-7 * radius:  # inside the 1e-6 margin: the true spheres do not touch
             break
-        x += step
+        x += 0.5 * force  # steepest descent: half of each overlap per step
         box.wrap(x)
     else:
         raise SimulationError(f"random packing at phi = {phi_actual:.3f} did not converge in "
