@@ -1,0 +1,249 @@
+"""numba kernels of the SRD–colloid coupling: bounce-back of SRD particles off moving spheres.
+
+After an SRD streaming step of length dt, a particle found inside a colloid is traced back to
+its time of impact t* on the sphere (the colloid moving on a straight line from c0 over the
+step with velocity vc), given a new velocity there, and streamed for the rest of the step
+(Padding & Louis, PRE 74, 031402 (2006); Hecht et al., PRE 72, 011408 (2005)):
+
+- slip: the normal velocity relative to the surface is reversed,
+  v' = v - 2 ((v - v_s) . n) n, with v_s = vc + omega x (a n) the surface velocity;
+- no-slip (stochastic): v' = v_s + v_n n + v_t1 t1 + v_t2 t2, v_n from the flux-weighted
+  (Rayleigh) distribution sqrt(-2 kT/m ln U), v_t Gaussian of variance kT/m.
+
+The impulse m (v - v') goes to the colloid, with angular impulse d x m (v - v') (d the lever
+from its centre). The events of each colloid are replayed in time order on its actual,
+piecewise straight path (one thread per colloid), so every exchange happens at one point and
+one time: total linear and angular momentum are conserved to rounding, and the result does not
+depend on the thread count (events are ordered by time, then particle index).
+"""
+
+import math
+
+import numpy as np
+from numba import njit, prange
+
+from nanorheo.core.rng import normal, uniform
+
+RULE_SLIP = 0
+RULE_NO_SLIP = 1
+
+
+@njit(cache=True, inline="always")
+def _min_image(d, L):
+    return d - L * math.floor(d / L + 0.5)
+
+
+@njit(cache=True, inline="always")
+def _move(x, img, i, d, target, L):
+    """Move coordinate d of particle i to ``target`` (any periodic image), wrapping into
+    [0, L) and counting the crossing in ``img``."""
+    pos = x[i, d] + _min_image(target - x[i, d], L)
+    f = math.floor(pos / L)
+    x[i, d] = pos - f * L
+    img[i, d] += int(f)
+
+
+@njit(cache=True)
+def tangent_basis(nx, ny, nz):
+    """Two unit vectors t1, t2 completing the unit normal n to a right-handed basis."""
+    if abs(nx) < 0.9:
+        ex, ey, ez = 1.0, 0.0, 0.0
+    else:
+        ex, ey, ez = 0.0, 1.0, 0.0
+    t1x = ny * ez - nz * ey
+    t1y = nz * ex - nx * ez
+    t1z = nx * ey - ny * ex
+    s = 1.0 / math.sqrt(t1x * t1x + t1y * t1y + t1z * t1z)
+    t1x *= s
+    t1y *= s
+    t1z *= s
+    return t1x, t1y, t1z, ny * t1z - nz * t1y, nz * t1x - nx * t1z, nx * t1y - ny * t1x
+
+
+@njit(cache=True)
+def bounce_velocity(vx, vy, vz, nx, ny, nz, sx, sy, sz, rule, sigma, key, i, draw):
+    """New velocity of a particle hitting a surface with unit normal n (outwards) moving with
+    velocity s; ``sigma`` = sqrt(kT/m); random numbers (no-slip) from (key, i, draw...)."""
+    if rule == RULE_SLIP:
+        wn = (vx - sx) * nx + (vy - sy) * ny + (vz - sz) * nz
+        return vx - 2.0 * wn * nx, vy - 2.0 * wn * ny, vz - 2.0 * wn * nz
+    vn = sigma * math.sqrt(-2.0 * math.log(1.0 - uniform(key, i, 3 * draw)))
+    a1 = sigma * normal(key, i, 3 * draw + 1)
+    a2 = sigma * normal(key, i, 3 * draw + 2)
+    t1x, t1y, t1z, t2x, t2y, t2z = tangent_basis(nx, ny, nz)
+    return (sx + vn * nx + a1 * t1x + a2 * t2x, sy + vn * ny + a1 * t1y + a2 * t2y,
+            sz + vn * nz + a1 * t1z + a2 * t2z)
+
+
+@njit(cache=True, inline="always")
+def _entry_time(dx, dy, dz, ux, uy, uz, a, dt, lo):
+    """Entry time t in [lo, dt] of a straight relative path that ends at d (inside the sphere
+    of radius a: |d| < a) with relative velocity u: |d - u (dt - t)| = a."""
+    uu = ux * ux + uy * uy + uz * uz
+    if uu == 0.0:
+        return lo
+    b = dx * ux + dy * uy + dz * uz
+    c = dx * dx + dy * dy + dz * dz - a * a
+    tau = (b + math.sqrt(max(b * b - uu * c, 0.0))) / uu
+    return min(max(dt - tau, lo), dt)
+
+
+@njit(parallel=True, cache=True)
+def find_hits(x, v, t_last, dt, L, c_end, vc, t_col, radius, cstart, corder, ncell,
+              hit_col, hit_t):
+    """For every SRD particle inside a colloid at the end of the step, the colloid it entered
+    first and when: hit_col[i] (-1: none), hit_t[i].
+
+    The particle moved in a straight line since ``t_last[i]`` (its last bounce, 0 at first),
+    colloid j in a straight line at vc[j]; both end positions are given. A particle that
+    bounced already this step and moves outwards relative to the colloid is left to
+    :func:`push_out`.
+    Colloids are binned at their end positions in ``ncell`` cells per axis (each at least a
+    diameter wide; ``corder``/``cstart`` as nanorheo.md._kernels._bin).
+    """
+    for i in prange(x.shape[0]):
+        hit_col[i] = -1
+        best = dt + 1.0
+        c0 = min(max(int(x[i, 0] / L[0] * ncell[0]), 0), ncell[0] - 1)
+        c1 = min(max(int(x[i, 1] / L[1] * ncell[1]), 0), ncell[1] - 1)
+        c2 = min(max(int(x[i, 2] / L[2] * ncell[2]), 0), ncell[2] - 1)
+        for dz in range(-1, 2):
+            for dy in range(-1, 2):
+                for dx in range(-1, 2):
+                    cc = ((((c2 + dz) % ncell[2]) * ncell[1] + (c1 + dy) % ncell[1]) * ncell[0]
+                          + (c0 + dx) % ncell[0])
+                    for q in range(cstart[cc], cstart[cc + 1]):
+                        j = corder[q]
+                        a = radius[j]
+                        ex = _min_image(x[i, 0] - c_end[j, 0], L[0])
+                        ey = _min_image(x[i, 1] - c_end[j, 1], L[1])
+                        ez = _min_image(x[i, 2] - c_end[j, 2], L[2])
+                        if ex * ex + ey * ey + ez * ez >= a * a:
+                            continue
+                        ux = v[i, 0] - vc[j, 0]
+                        uy = v[i, 1] - vc[j, 1]
+                        uz = v[i, 2] - vc[j, 2]
+                        if t_last[i] > 0.0 and ex * ux + ey * uy + ez * uz > 0.0:
+                            continue  # bounced already and on its way out: see push_out
+                        t = _entry_time(ex, ey, ez, ux, uy, uz, a, dt, t_last[i])
+                        if t < best or (t == best and j < hit_col[i]):
+                            best = t
+                            hit_col[i] = j
+                            hit_t[i] = t
+
+
+@njit(parallel=True, cache=True)
+def process_hits(x, v, img, t_last, dt, L, mass, c_end, vc, omega, t_col, radius, cmass,
+                 inertia, ev_start, ev_particle, rule, sigma, key, draw):
+    """Bounce the particles that hit each colloid, one colloid per thread, in time order.
+
+    Colloid j's events are ``ev_particle[ev_start[j]:ev_start[j+1]]``, sorted by entry time.
+    Each is replayed on the colloid's path: the colloid moves in straight segments anchored at
+    its last impulse (position, time), each impulse changing its velocity; the entry time is
+    solved again on the current segment and the segment re-anchored there (an event whose
+    particle the moved colloid no longer contains is dropped). At the contact,
+    with lever d = particle - colloid centre (|d| = a), the particle gets the new velocity
+    (:func:`bounce_velocity`, surface velocity vc + omega x d); the colloid gets the impulse
+    m (v - v') and the angular impulse d x m (v - v'); the particle then streams to the end of
+    the step. Every exchange happens at one point and one time, so total linear and angular
+    momentum are conserved to rounding (for pairs not straddling a periodic boundary). Updates
+    c_end, vc, omega, t_col (colloids) and x, v, img, t_last (particles) in place; returns the
+    number of bounces.
+    """
+    nc = c_end.shape[0]
+    done = np.zeros(nc, dtype=np.int64)
+    for j in prange(nc):
+        a = radius[j]
+        V0, V1, V2 = vc[j, 0], vc[j, 1], vc[j, 2]
+        W0, W1, W2 = omega[j, 0], omega[j, 1], omega[j, 2]
+        ts = t_col[j]
+        s0 = c_end[j, 0] - V0 * (dt - ts)
+        s1 = c_end[j, 1] - V1 * (dt - ts)
+        s2 = c_end[j, 2] - V2 * (dt - ts)
+        for e in range(ev_start[j], ev_start[j + 1]):
+            i = ev_particle[e]
+            ex = _min_image(x[i, 0] - (s0 + V0 * (dt - ts)), L[0])
+            ey = _min_image(x[i, 1] - (s1 + V1 * (dt - ts)), L[1])
+            ez = _min_image(x[i, 2] - (s2 + V2 * (dt - ts)), L[2])
+            if ex * ex + ey * ey + ez * ez >= a * a:
+                continue
+            ux = v[i, 0] - V0
+            uy = v[i, 1] - V1
+            uz = v[i, 2] - V2
+            t = _entry_time(ex, ey, ez, ux, uy, uz, a, dt, t_last[i])
+            rest = dt - t
+            dx = ex - ux * rest  # lever arm at the contact
+            dy = ey - uy * rest
+            dz = ez - uz * rest
+            r = math.sqrt(dx * dx + dy * dy + dz * dz)
+            if r == 0.0:
+                continue
+            nx = dx / r
+            ny = dy / r
+            nz = dz / r
+            wx, wy, wz = bounce_velocity(v[i, 0], v[i, 1], v[i, 2], nx, ny, nz,
+                                         V0 + W1 * dz - W2 * dy, V1 + W2 * dx - W0 * dz,
+                                         V2 + W0 * dy - W1 * dx, rule, sigma, key, i, draw)
+            px = mass * (v[i, 0] - wx)
+            py = mass * (v[i, 1] - wy)
+            pz = mass * (v[i, 2] - wz)
+            # the colloid: advance its segment to t, then the impulse
+            s0 += V0 * (t - ts)
+            s1 += V1 * (t - ts)
+            s2 += V2 * (t - ts)
+            ts = t
+            V0 += px / cmass[j]
+            V1 += py / cmass[j]
+            V2 += pz / cmass[j]
+            W0 += (dy * pz - dz * py) / inertia[j]
+            W1 += (dz * px - dx * pz) / inertia[j]
+            W2 += (dx * py - dy * px) / inertia[j]
+            # the particle: from the contact point c(t) + d with v' to the end of the step
+            _move(x, img, i, 0, s0 + dx + wx * rest, L[0])
+            _move(x, img, i, 1, s1 + dy + wy * rest, L[1])
+            _move(x, img, i, 2, s2 + dz + wz * rest, L[2])
+            v[i, 0] = wx
+            v[i, 1] = wy
+            v[i, 2] = wz
+            t_last[i] = t
+            done[j] += 1
+        c_end[j, 0] = s0 + V0 * (dt - ts)
+        c_end[j, 1] = s1 + V1 * (dt - ts)
+        c_end[j, 2] = s2 + V2 * (dt - ts)
+        vc[j, 0], vc[j, 1], vc[j, 2] = V0, V1, V2
+        omega[j, 0], omega[j, 1], omega[j, 2] = W0, W1, W2
+        t_col[j] = ts
+    return done.sum()
+
+
+@njit(parallel=True, cache=True)
+def push_out(x, img, c_end, radius, L, cstart, corder, ncell):
+    """Move SRD particles still inside a colloid radially onto its surface (the last resort
+    for particles that cannot be bounced, e.g. between two nearly touching colloids); returns
+    how many were moved. Momentum is unchanged; angular momentum changes slightly."""
+    n = x.shape[0]
+    moved = np.zeros(n, dtype=np.int64)
+    for i in prange(n):
+        c0 = min(max(int(x[i, 0] / L[0] * ncell[0]), 0), ncell[0] - 1)
+        c1 = min(max(int(x[i, 1] / L[1] * ncell[1]), 0), ncell[1] - 1)
+        c2 = min(max(int(x[i, 2] / L[2] * ncell[2]), 0), ncell[2] - 1)
+        for dz in range(-1, 2):
+            for dy in range(-1, 2):
+                for dx in range(-1, 2):
+                    cc = ((((c2 + dz) % ncell[2]) * ncell[1] + (c1 + dy) % ncell[1]) * ncell[0]
+                          + (c0 + dx) % ncell[0])
+                    for q in range(cstart[cc], cstart[cc + 1]):
+                        j = corder[q]
+                        a = radius[j]
+                        ex = _min_image(x[i, 0] - c_end[j, 0], L[0])
+                        ey = _min_image(x[i, 1] - c_end[j, 1], L[1])
+                        ez = _min_image(x[i, 2] - c_end[j, 2], L[2])
+                        r = math.sqrt(ex * ex + ey * ey + ez * ez)
+                        if r >= a or r == 0.0:
+                            continue
+                        f = a * (1.0 + 1e-12) / r
+                        _move(x, img, i, 0, c_end[j, 0] + f * ex, L[0])
+                        _move(x, img, i, 1, c_end[j, 1] + f * ey, L[1])
+                        _move(x, img, i, 2, c_end[j, 2] + f * ez, L[2])
+                        moved[i] = 1
+    return moved.sum()

@@ -1,0 +1,125 @@
+"""Coupling of the SRD solvent to colloids by bounce-back (the report's section II.2).
+
+This module holds the exchange step: after the solvent streamed for dt, SRD particles that
+entered a colloid are bounced off it at the time of impact (slip or stochastic no-slip, see
+:mod:`nanorheo.srd._colloid_kernels`), and the colloids receive the impulse, the angular
+impulse and the matching position correction. Driving the colloids with MD sub-steps and the
+collision cells cut by colloids are built on top of this (issue 3, in progress).
+"""
+
+from __future__ import annotations
+
+import warnings
+from dataclasses import dataclass
+
+import numpy as np
+
+from nanorheo.core import rng
+from nanorheo.core.box import Box
+from nanorheo.core.errors import SimulationError, require
+from nanorheo.md._kernels import _bin
+from nanorheo.srd import _colloid_kernels as K
+
+RULES = {"slip": K.RULE_SLIP, "no-slip": K.RULE_NO_SLIP}
+
+
+@dataclass
+class Colloids:
+    """Spheres: positions c (unwrapped) [length], velocities, angular velocities, radii, masses.
+
+    The moment of inertia is that of a uniform solid sphere, I = (2/5) M a^2.
+    """
+
+    positions: np.ndarray
+    velocities: np.ndarray
+    angular_velocities: np.ndarray
+    radius: np.ndarray
+    mass: np.ndarray
+
+    def __post_init__(self) -> None:
+        n = len(self.positions)
+        for name in ("positions", "velocities", "angular_velocities"):
+            arr = np.ascontiguousarray(getattr(self, name), dtype=np.float64)
+            require(arr.shape == (n, 3), f"colloids.{name}.shape", arr.shape, f"must be ({n}, 3)")
+            setattr(self, name, arr)
+        self.radius = np.broadcast_to(np.asarray(self.radius, float), (n,)).copy()
+        self.mass = np.broadcast_to(np.asarray(self.mass, float), (n,)).copy()
+        require(bool((self.radius > 0).all()), "colloids.radius", self.radius.min(),
+                "must be > 0")
+        require(bool((self.mass > 0).all()), "colloids.mass", self.mass.min(), "must be > 0")
+
+    @property
+    def inertia(self) -> np.ndarray:
+        return 0.4 * self.mass * self.radius**2
+
+    def momentum(self) -> np.ndarray:
+        return (self.mass[:, None] * self.velocities).sum(axis=0)
+
+    def angular_momentum(self) -> np.ndarray:
+        """sum c x M V + I omega about the origin (unwrapped positions)."""
+        orbital = np.cross(self.positions, self.mass[:, None] * self.velocities).sum(axis=0)
+        return orbital + (self.inertia[:, None] * self.angular_velocities).sum(axis=0)
+
+
+def bounce_back(state, colloids: Colloids, c0: np.ndarray, dt: float, rule: str,
+                kT: float, seed: int, timestep: int, rounds: int = 8,
+                inside: str = "push-out") -> BounceStats:
+    """Bounce the SRD particles of ``state`` (just streamed by dt) off the colloids, which moved
+    from ``c0`` to their current positions during the step (a straight path at the mean
+    velocity); the colloids take the impulses in time order (see
+    :func:`nanorheo.srd._colloid_kernels.process_hits`). A particle bounced into another colloid
+    is handled in the next round. Particles still inside after that (nearly touching colloids)
+    are pushed out radially and counted; ``inside`` = ``"push-out"`` (silently), ``"warn"`` or
+    ``"error"`` (SimulationError naming the step).
+    """
+    require(rule in RULES, "colloids.rule", rule, f"must be one of {list(RULES)}")
+    require(inside in ("push-out", "warn", "error"), "colloids.inside", inside,
+            "must be 'push-out', 'warn' or 'error'")
+    box: Box = state.box
+    L = box.lengths
+    ncell = np.maximum(1, np.floor(L / (2.0 * colloids.radius.max()))).astype(np.int64)
+    c_end = np.ascontiguousarray(colloids.positions, dtype=np.float64).copy()
+    v_mean = np.ascontiguousarray((c_end - np.asarray(c0)) / dt)
+    vc = v_mean.copy()
+    t_col = np.zeros(len(c_end))
+    t_last = np.zeros(state.N)
+    hit_col = np.empty(state.N, dtype=np.int64)
+    hit_t = np.empty(state.N)
+    mass = state.species[0].mass
+    key = rng.key(seed, timestep, rng.STREAM_COLLOID)
+    bounces = 0
+    for rnd in range(rounds):
+        _, corder, cstart = _bin(c_end - L * np.floor(c_end / L), L, ncell)
+        K.find_hits(state.positions, state.velocities, t_last, dt, L, c_end, vc, t_col,
+                    colloids.radius, cstart, corder, ncell, hit_col, hit_t)
+        idx = np.flatnonzero(hit_col >= 0)
+        if len(idx) == 0:
+            break
+        ev = idx[np.lexsort((idx, hit_t[idx], hit_col[idx]))]  # by colloid, time, index
+        ev_start = np.zeros(len(c_end) + 1, dtype=np.int64)
+        np.cumsum(np.bincount(hit_col[ev], minlength=len(c_end)), out=ev_start[1:])
+        bounces += int(K.process_hits(
+            state.positions, state.velocities, state.images, t_last, dt, L, mass, c_end, vc,
+            colloids.angular_velocities, t_col, colloids.radius, colloids.mass,
+            colloids.inertia, ev_start, ev, RULES[rule], np.sqrt(kT / mass), key, rnd))
+    colloids.velocities += vc - v_mean
+    colloids.positions = c_end
+    _, corder, cstart = _bin(c_end - L * np.floor(c_end / L), L, ncell)
+    pushed = int(K.push_out(state.positions, state.images, c_end, colloids.radius, L, cstart,
+                            corder, ncell))
+    if pushed:
+        if inside == "error":
+            raise SimulationError(f"step {timestep}: {pushed} SRD particles left inside "
+                                  "colloids after bounce-back (colloids.inside = 'error')")
+        if inside == "warn":
+            warnings.warn(f"step {timestep}: {pushed} SRD particles pushed out of colloids",
+                          stacklevel=2)
+    return BounceStats(bounces, pushed)
+
+
+@dataclass(frozen=True)
+class BounceStats:
+    """What one bounce-back step did: bounces, and particles pushed out as a last resort."""
+
+    bounces: int
+    pushed: int

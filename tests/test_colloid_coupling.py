@@ -1,0 +1,171 @@
+"""SRD–colloid bounce-back: hand-computed collisions, the no-slip distribution, and exact
+conservation of linear and angular momentum by the exchange."""
+
+import math
+
+import numpy as np
+import pytest
+from numba import njit
+
+from nanorheo import Box, Species, State
+from nanorheo.core import rng
+from nanorheo.srd import _colloid_kernels as K
+from nanorheo.srd.colloids import Colloids, bounce_back
+
+
+def _one(x0, v, c, vc=(0, 0, 0), omega=(0, 0, 0), a=1.0, dt=1.5, rule="slip", M=10.0):
+    """One SRD particle streamed from x0 for dt, one colloid moving from c with vc."""
+    box = Box(20, 20, 20)
+    x0, v = np.array([x0], float), np.array([v], float)
+    st = State(box, x0 + v * dt, v, species=[Species("srd", mass=1.0)])
+    col = Colloids(np.array([c], float) + np.array([vc], float) * dt, np.array([vc], float),
+                   np.array([omega], float), a, M)
+    stats = bounce_back(st, col, np.array([c], float), dt, rule, kT=1.0, seed=1, timestep=0)
+    assert stats.pushed == 0
+    return st, col, stats.bounces
+
+
+def test_slip_head_on_by_hand():
+    # hits the sphere of radius 1 at (4,5,5) after 1.0 of 1.5; normal velocity reversed
+    st, col, n = _one((3, 5, 5), (1, 0, 0), (5, 5, 5))
+    assert n == 1
+    np.testing.assert_allclose(st.velocities[0], (-1, 0, 0), atol=1e-15)
+    np.testing.assert_allclose(st.positions[0], (3.5, 5, 5), atol=1e-14)
+    # colloid of mass 10: impulse 2 along +x, moved by 2 * 0.5 / 10 since the impact
+    np.testing.assert_allclose(col.velocities[0], (0.2, 0, 0), atol=1e-15)
+    np.testing.assert_allclose(col.positions[0], (5.1, 5, 5), atol=1e-14)
+    np.testing.assert_allclose(col.angular_velocities[0], 0, atol=1e-15)
+
+
+def test_slip_oblique_on_moving_spinning_colloid_by_hand():
+    # impact at 45 degrees in the x-y plane; the colloid moves with (0.5, 0, 0) and spins
+    # about z: the normal component relative to the surface velocity is reversed
+    a = 1.0
+    nrm = np.array([-1, -1, 0]) / math.sqrt(2)
+    c = np.array([5.0, 5.0, 5.0])
+    vc = np.array([0.5, 0.0, 0.0])
+    omega = np.array([0.0, 0.0, 0.3])
+    v = np.array([1.0, 1.0, 0.2])
+    t_hit = 1.0
+    contact = c + vc * t_hit + a * nrm
+    x0 = contact - v * t_hit
+    st, col, n = _one(x0, v, c, vc, omega, dt=1.5)
+    s = vc + np.cross(omega, a * nrm)
+    expect = v - 2 * np.dot(v - s, nrm) * nrm
+    np.testing.assert_allclose(st.velocities[0], expect, atol=1e-13)
+    np.testing.assert_allclose(st.positions[0], contact + expect * 0.5, atol=1e-12)
+    dp = v - expect  # particle mass 1
+    np.testing.assert_allclose(col.velocities[0], vc + dp / 10.0, atol=1e-13)
+    np.testing.assert_allclose(col.angular_velocities[0],
+                               omega + np.cross(a * nrm, dp) / (0.4 * 10.0 * a * a), atol=1e-13)
+
+
+def test_no_slip_reproduces_its_random_numbers():
+    st, col, n = _one((3, 5, 5), (1, 0, 0), (5, 5, 5), rule="no-slip")
+    key = rng.key(1, 0, rng.STREAM_COLLOID)
+
+    @njit
+    def draws():
+        return (math.sqrt(-2.0 * math.log(1.0 - rng.uniform(key, 0, 0))),
+                rng.normal(key, 0, 1), rng.normal(key, 0, 2))
+
+    vn, a1, a2 = draws()
+    n_hat = np.array([-1.0, 0, 0])
+    t1x, t1y, t1z, t2x, t2y, t2z = K.tangent_basis(*n_hat)
+    expect = vn * n_hat + a1 * np.array([t1x, t1y, t1z]) + a2 * np.array([t2x, t2y, t2z])
+    np.testing.assert_allclose(st.velocities[0], expect, atol=1e-15)
+    np.testing.assert_allclose(st.positions[0], np.array([4.0, 5, 5]) + 0.5 * expect, atol=1e-14)
+
+
+def test_no_slip_distribution():
+    """Outgoing velocities relative to a resting wall: normal component Rayleigh
+    (mean sigma sqrt(pi/2)), tangential Gaussian (mean 0, variance sigma^2), kT = 1, m = 1."""
+
+    @njit
+    def sample(n):
+        key = rng.make_key(5, 0, rng.STREAM_COLLOID)
+        out = np.empty((n, 3))
+        for i in range(n):
+            out[i] = K.bounce_velocity(0.3, 0.1, -2.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0,
+                                       K.RULE_NO_SLIP, 1.0, key, i, 0)
+        return out
+
+    w = sample(200_000)
+    err = 5 / math.sqrt(len(w))
+    assert (w[:, 2] > 0).all()
+    assert w[:, 2].mean() == pytest.approx(math.sqrt(math.pi / 2), abs=2 * err)
+    assert (w[:, 2] ** 2).mean() == pytest.approx(2.0, abs=6 * err)
+    for k in (0, 1):
+        assert w[:, k].mean() == pytest.approx(0.0, abs=err)
+        assert (w[:, k] ** 2).mean() == pytest.approx(1.0, abs=3 * err)
+
+
+@pytest.mark.parametrize("rule,colloid_mass", [("slip", 1000.0), ("no-slip", 1000.0),
+                                               ("slip", 70.0), ("no-slip", 70.0)])
+def test_exchange_conserves_momentum_and_angular_momentum(rule, colloid_mass):
+    # colloids kept >= a + 3 from the box faces: in a periodic box angular momentum is only
+    # conserved for exchanges that do not reach across a boundary
+    box = Box(20, 20, 20)
+    rg = np.random.default_rng(7)
+    c0 = np.array([[6.0, 6.0, 6.0], [12.0, 7.0, 10.0], [8.0, 13.0, 13.0], [14.0, 14.0, 6.0]])
+    vc = rg.normal(0, 0.1, (4, 3))
+    omega = rg.normal(0, 0.2, (4, 3))
+    n = 100000
+    x0 = rg.random((n, 3)) * box.lengths
+    d = x0[:, None] - c0[None]
+    d -= box.lengths * np.round(d / box.lengths)
+    x0 = x0[(np.sqrt((d**2).sum(-1)) > 1.6).all(axis=1)]  # start outside every colloid
+    v = rg.normal(0, 1, (len(x0), 3))
+    dt = 0.5
+    st = State(box, x0.copy(), v, species=[Species("srd", mass=1.0)])
+    col = Colloids(c0.copy(), vc.copy(), omega.copy(), 1.5, colloid_mass)
+    xu0 = st.unwrapped_positions()
+    p0 = st.momentum() + col.momentum()
+    l0 = np.cross(xu0, v).sum(axis=0) + col.angular_momentum()
+    # stream everything freely, then exchange
+    st.positions += st.velocities * dt
+    box.wrap(st.positions, st.images)
+    col.positions += col.velocities * dt
+    stats = bounce_back(st, col, c0, dt, rule, kT=1.0, seed=3, timestep=0)
+    assert stats.bounces > 100
+    # a heavy colloid barely changes course within a step: every exchange is a clean bounce;
+    # at a realistic mass (density of the solvent) a few grazing particles end up inside and
+    # are pushed out (a radial move: momentum kept, angular momentum slightly off)
+    if colloid_mass >= 1000:
+        assert stats.pushed == 0
+    else:
+        assert stats.pushed < 0.03 * stats.bounces
+    p1 = st.momentum() + col.momentum()
+    l1 = np.cross(st.unwrapped_positions(), st.velocities).sum(axis=0) + col.angular_momentum()
+    scale_p = np.abs(st.velocities).sum()
+    scale_l = np.abs(np.cross(st.unwrapped_positions(), st.velocities)).sum()
+    assert np.abs(p1 - p0).max() < 1e-12 * scale_p
+    if stats.pushed == 0:
+        assert np.abs(l1 - l0).max() < 1e-12 * scale_l
+    # nobody is left inside a colloid
+    d = st.positions[:, None] - (col.positions % box.lengths)[None]
+    d -= box.lengths * np.round(d / box.lengths)
+    assert np.sqrt((d**2).sum(-1)).min() >= 1.5 * (1 - 1e-9)
+
+
+def test_bounce_back_is_thread_count_independent():
+    import numba
+
+    results = []
+    for threads in (1, 2):
+        numba.set_num_threads(threads)
+        box = Box(16, 16, 16)
+        rg = np.random.default_rng(11)
+        c0 = np.array([[5.0, 5.0, 5.0], [10.0, 11.0, 9.0]])
+        x0 = rg.random((30000, 3)) * box.lengths
+        d = x0[:, None] - c0[None]
+        x0 = x0[(np.sqrt((d**2).sum(-1)) > 2.2).all(axis=1)]
+        v = rg.normal(0, 1, (len(x0), 3))
+        st = State(box, x0 + 0.5 * v, v, species=[Species("srd")])
+        col = Colloids(c0 + 0.05, np.full((2, 3), 0.1), np.zeros((2, 3)), 2.0, 70.0)
+        bounce_back(st, col, c0, 0.5, "no-slip", kT=1.0, seed=2, timestep=4)
+        results.append((st.positions.copy(), st.velocities.copy(), col.positions.copy(),
+                        col.velocities.copy(), col.angular_velocities.copy()))
+    numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
+    for a, b in zip(*results, strict=True):
+        assert np.array_equal(a, b)
