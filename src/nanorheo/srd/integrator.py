@@ -262,6 +262,11 @@ class SRDIntegrator(Integrator):
         core_kernels.fill_sorted_cells(g.start, self._cell)
         self._binned_positions = state.positions
 
+    def positions_changed(self) -> None:
+        """Tell the integrator that particle positions were moved outside its kernels (e.g.
+        bounced off colloids): the next collision bins the particles afresh."""
+        self._binned_for = -1
+
     def check(self, state, timestep: int) -> None:
         """Raise SimulationError naming step and particle id if a velocity is not finite."""
         bad = ~np.isfinite(state.velocities).all(axis=1)

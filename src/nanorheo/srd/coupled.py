@@ -1,0 +1,125 @@
+"""The coupled SRD–colloid method (the report's section II.2; Padding & Louis, PRE 74, 031402
+(2006)): colloids move by velocity Verlet under their pair forces with ``md_steps`` sub-steps
+per SRD step, the solvent collides and streams, and SRD particles that entered a colloid are
+bounced off it (slip or no-slip) with the exchanged momentum given to the colloid.
+
+Total linear momentum is conserved to rounding. Angular momentum is exchanged exactly at the
+colloid surfaces, but the SRD collision itself (rotation of relative velocities in a cell) does
+not conserve it — a property of standard SRD; an angular-momentum-conserving collision (Noguchi
+& Gompper, PRE 78, 016706 (2008)) is not implemented yet. Collision cells cut by colloids are
+collided with the SRD particles they hold only (no virtual particles yet).
+"""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+
+from nanorheo.core.errors import require
+from nanorheo.md.nlist import NeighborList
+from nanorheo.md.potential import PairPotential
+from nanorheo.operation import Integrator
+from nanorheo.srd.colloids import RULES, Colloids, bounce_back
+from nanorheo.srd.integrator import SRDIntegrator
+
+
+class ColloidSRDIntegrator(Integrator):
+    """SRD solvent (``srd``) plus colloids (``colloids``), stepped together.
+
+    Parameters
+    ----------
+    srd : the solvent integrator; its dt is the SRD step (collision every step).
+    colloids : the spheres (unwrapped positions).
+    potential : colloid–colloid pair potential, or None for non-interacting colloids.
+    md_steps : velocity-Verlet sub-steps of the colloids per SRD step.
+    rule : ``"no-slip"`` (stochastic) or ``"slip"`` bounce-back.
+    inside : what to do with SRD particles left inside a colloid: ``"push-out"``, ``"warn"``,
+        ``"error"``.
+    """
+
+    name = "integrator"
+
+    def __init__(self, srd: SRDIntegrator, colloids: Colloids,
+                 potential: PairPotential | None = None, md_steps: int = 10,
+                 rule: str = "no-slip", inside: str = "push-out"):
+        require(srd.collision_period == 1, "srd.collision_period", srd.collision_period,
+                "must be 1 with colloids")
+        require(srd.walls is None, "srd.walls", srd.walls, "are not supported with colloids")
+        require(int(md_steps) >= 1, "colloids.md_steps", md_steps, "must be an integer >= 1")
+        require(rule in RULES, "colloids.rule", rule, f"must be one of {list(RULES)}")
+        self.srd, self.colloids, self.potential = srd, colloids, potential
+        self.md_steps, self.rule, self.inside = int(md_steps), rule, inside
+        self.dt = srd.dt
+        self.bounces = 0
+        self.pushed = 0
+        self._box = None  # set by attach
+        self.nlist = NeighborList(potential.rcut, 0.3 * float(colloids.radius.max())) \
+            if potential is not None else None
+
+    def attach(self, sim) -> None:
+        from nanorheo.md.build import check_no_overlap
+
+        self.srd.attach(sim)
+        box = sim.state.box
+        col = self.colloids
+        if float(col.radius.min()) < self.srd.a0:
+            warnings.warn(f"colloid radius {col.radius.min():g} < a0 = {self.srd.a0:g}: the "
+                          "hydrodynamics of a colloid smaller than a collision cell is not "
+                          "resolved (the report uses a0 = R/2)", stacklevel=2)
+        check_no_overlap(col.positions - box.lengths * np.floor(col.positions / box.lengths),
+                         col.radius, box)
+        self._box = box
+        self._seed = sim.seed
+        self._kT = self.srd.kT
+        self._forces = np.zeros_like(col.positions)
+        self._energy = np.zeros(len(col.radius))
+        self._compute_forces()
+
+    def _compute_forces(self) -> None:
+        if self.potential is None or self._box is None:
+            return
+        L = self._box.lengths
+        wrapped = self.colloids.positions - L * np.floor(self.colloids.positions / L)
+        self.potential.compute(wrapped, self.colloids.radius, self._box, self.nlist,
+                               self._forces, self._energy)
+
+    @property
+    def potential_energy(self) -> float:
+        return float(self._energy.sum())
+
+    def advance(self, sim, timestep: int) -> None:
+        col = self.colloids
+        c0 = col.positions.copy()
+        h = self.dt / self.md_steps
+        inv_m = 1.0 / col.mass[:, None]
+        for _ in range(self.md_steps):
+            col.velocities += 0.5 * h * self._forces * inv_m
+            col.positions += h * col.velocities
+            self._compute_forces()
+            col.velocities += 0.5 * h * self._forces * inv_m
+        self.srd.advance(sim, timestep)
+        stats = bounce_back(sim.state, col, c0, self.dt, self.rule, self._kT, self._seed,
+                            timestep, inside=self.inside)
+        self.bounces += stats.bounces
+        self.pushed += stats.pushed
+        if stats.bounces or stats.pushed:
+            self.srd.positions_changed()
+            self._compute_forces()  # the bounce moved the colloids a little
+
+    def state_dict(self) -> dict:
+        c = self.colloids
+        return {**{f"srd_{k}": v for k, v in self.srd.state_dict().items()},
+                "positions": c.positions.copy(), "velocities": c.velocities.copy(),
+                "angular_velocities": c.angular_velocities.copy(), "bounces": self.bounces,
+                "pushed": self.pushed}
+
+    def load_state_dict(self, state: dict) -> None:
+        self.srd.load_state_dict({k[4:]: v for k, v in state.items() if k.startswith("srd_")})
+        c = self.colloids
+        c.positions = np.array(state["positions"], dtype=np.float64)
+        c.velocities = np.array(state["velocities"], dtype=np.float64)
+        c.angular_velocities = np.array(state["angular_velocities"], dtype=np.float64)
+        self.bounces, self.pushed = int(state["bounces"]), int(state["pushed"])
+        self.srd.positions_changed()
+        self._compute_forces()

@@ -1,0 +1,82 @@
+"""The coupled SRD–colloid integrator: conservation, input rules, restart."""
+
+import numpy as np
+import pytest
+
+from nanorheo import Box, Simulation, Species, State
+from nanorheo.core.errors import ConfigError
+from nanorheo.io import checkpoint
+from nanorheo.md.build import random_packing, solvent_outside
+from nanorheo.md.potential import PairPotential
+from nanorheo.srd import SRDIntegrator
+from nanorheo.srd.colloids import Colloids
+from nanorheo.srd.coupled import ColloidSRDIntegrator
+
+
+def _system(n_colloids=4, R=2.0, L=12, seed=1, rule="no-slip"):
+    box = Box(L, L, L)
+    c = random_packing(box, R, n=n_colloids, seed=seed)
+    x = solvent_outside(box, c, np.full(len(c), R), 5.0, seed=seed + 1)
+    rg = np.random.default_rng(seed + 2)
+    v = rg.normal(0, 1, (len(x), 3))
+    v -= v.mean(0)
+    st = State(box, x, v, species=[Species("srd")])
+    mass = 5.0 * 4.0 / 3.0 * np.pi * R**3  # density matched to the solvent
+    col = Colloids(c, rg.normal(0, 0.05, (len(c), 3)), rg.normal(0, 0.05, (len(c), 3)), R, mass)
+    sim = Simulation(st, seed=seed)
+    pot = PairPotential("wca", rcut=2 ** (1 / 6) * 2 * R + 0.01, eps=1.0, sigma_add=0.0)
+    sim.operations.integrator = ColloidSRDIntegrator(SRDIntegrator(dt=0.1), col, pot,
+                                                     md_steps=5, rule=rule)
+    return sim, col
+
+
+@pytest.mark.parametrize("rule", ["no-slip", "slip"])
+def test_total_momentum_conserved_over_1000_steps(rule):
+    sim, col = _system(rule=rule)
+    st = sim.state
+    p0 = st.momentum() + col.momentum()
+    sim.run(1000, progress=False)
+    p1 = st.momentum() + col.momentum()
+    scale = np.abs(st.velocities).sum()
+    assert np.abs(p1 - p0).max() < 1e-10 * scale
+    it = sim.operations.integrator
+    assert it.bounces > 10_000
+    assert it.pushed < 1e-3 * it.bounces
+    # no SRD particle inside a colloid at the end
+    L = st.box.lengths
+    d = st.positions[:, None] - (col.positions % L)[None]
+    d -= L * np.round(d / L)
+    assert np.sqrt((d**2).sum(-1)).min() >= 2.0 * (1 - 1e-9)
+
+
+def test_restart_is_bit_identical(tmp_path):
+    a, ca = _system()
+    a.run(60, progress=False)
+    b, cb = _system()
+    b.run(25, progress=False)
+    checkpoint.save(tmp_path / "c.npz", b)
+    c, cc = _system()
+    checkpoint.load(tmp_path / "c.npz", c)
+    c.run(35, progress=False)
+    oa, oc = np.argsort(a.state.ids), np.argsort(c.state.ids)
+    assert np.array_equal(a.state.positions[oa], c.state.positions[oc])
+    assert np.array_equal(ca.positions, cc.positions)
+    assert np.array_equal(ca.angular_velocities, cc.angular_velocities)
+
+
+def test_input_rules():
+    box = Box(8, 8, 8)
+    st = State(box, np.random.default_rng(0).random((2000, 3)) * 8, np.zeros((2000, 3)))
+    col = Colloids(np.array([[2.0, 2.0, 2.0], [2.5, 2.0, 2.0]]), np.zeros((2, 3)),
+                   np.zeros((2, 3)), 1.0, 10.0)
+    sim = Simulation(st, seed=1)
+    sim.operations.integrator = ColloidSRDIntegrator(SRDIntegrator(dt=0.1), col)
+    with pytest.raises(ConfigError, match="overlap"):
+        sim.run(1, progress=False)
+    small = Colloids(np.array([[4.0, 4.0, 4.0]]), np.zeros((1, 3)), np.zeros((1, 3)), 0.4, 1.0)
+    sim = Simulation(st, seed=1)
+    sim.operations.integrator = ColloidSRDIntegrator(SRDIntegrator(dt=0.1), small)
+    with pytest.warns(UserWarning, match="colloid radius 0.4 < a0 = 1"):
+        sim.run(1, progress=False)
+    with pytest.raises(ConfigError, match="srd.collision_period = 2: must be 1 with colloids"):
+        ColloidSRDIntegrator(SRDIntegrator(dt=0.1, collision_period=2), small)
