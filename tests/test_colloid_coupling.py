@@ -169,3 +169,22 @@ def test_bounce_back_is_thread_count_independent():
     numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
     for a, b in zip(*results, strict=True):
         assert np.array_equal(a, b)
+
+
+def test_colloid_map_lists_every_colloid_reaching_a_cell():
+    rg = np.random.default_rng(4)
+    L = np.array([10.0, 9.0, 11.0])
+    c = rg.random((12, 3)) * L * 1.5 - 2.0  # unwrapped, some outside the box
+    radius = rg.uniform(0.5, 2.0, 12)
+    ncell = np.array([9, 8, 10])
+    mstart, mlist = K.colloid_map(c, radius, L, ncell)
+    pts = rg.random((20000, 3)) * L
+    d = pts[:, None] - c[None]
+    d -= L * np.round(d / L)
+    inside = np.sqrt((d**2).sum(-1)) < radius[None]
+    cells = ((np.minimum((pts[:, 2] / L[2] * ncell[2]).astype(int), ncell[2] - 1) * ncell[1]
+              + np.minimum((pts[:, 1] / L[1] * ncell[1]).astype(int), ncell[1] - 1)) * ncell[0]
+             + np.minimum((pts[:, 0] / L[0] * ncell[0]).astype(int), ncell[0] - 1))
+    for p in range(len(pts)):
+        listed = set(mlist[mstart[cells[p]]:mstart[cells[p] + 1]])
+        assert set(np.flatnonzero(inside[p])) <= listed

@@ -75,6 +75,60 @@ def bounce_velocity(vx, vy, vz, nx, ny, nz, sx, sy, sz, rule, sigma, key, i, dra
             sz + vn * nz + a1 * t1z + a2 * t2z)
 
 
+@njit(cache=True)
+def colloid_map(c_end, radius, L, ncell):
+    """For each cell of a grid of ``ncell`` cells per axis, the colloids whose sphere reaches
+    into it: cell c holds ``mlist[mstart[c]:mstart[c+1]]`` (CSR, increasing colloid index).
+    A particle then checks only the colloids of its own cell."""
+    nc = c_end.shape[0]
+    ncells = ncell[0] * ncell[1] * ncell[2]
+    h = L / ncell
+    counts = np.zeros(ncells + 1, dtype=np.int64)
+    mlist = np.empty(0, dtype=np.int64)
+    for phase in range(2):
+        if phase == 1:
+            for c in range(ncells):
+                counts[c + 1] += counts[c]
+            mlist = np.empty(counts[ncells], dtype=np.int64)
+            fill = counts[:ncells].copy()
+        for j in range(nc):
+            a = radius[j]
+            lo = np.empty(3, dtype=np.int64)
+            hi = np.empty(3, dtype=np.int64)
+            for d in range(3):
+                p = c_end[j, d] - L[d] * math.floor(c_end[j, d] / L[d])
+                lo[d] = int(math.floor((p - a) / h[d]))
+                hi[d] = int(math.floor((p + a) / h[d]))
+                hi[d] = min(hi[d], lo[d] + ncell[d] - 1)  # never the same cell twice
+            for kz in range(lo[2], hi[2] + 1):
+                for ky in range(lo[1], hi[1] + 1):
+                    for kx in range(lo[0], hi[0] + 1):
+                        # squared distance from the centre to the cell box (minimum image)
+                        r2 = 0.0
+                        for d, k in ((0, kx), (1, ky), (2, kz)):
+                            p = c_end[j, d] - L[d] * math.floor(c_end[j, d] / L[d])
+                            b0 = k * h[d]
+                            q = min(max(p, b0), b0 + h[d])
+                            r2 += (p - q) ** 2
+                        if r2 > a * a:
+                            continue
+                        c = ((kz % ncell[2]) * ncell[1] + ky % ncell[1]) * ncell[0] + kx % ncell[0]
+                        if phase == 0:
+                            counts[c + 1] += 1
+                        else:
+                            mlist[fill[c]] = j
+                            fill[c] += 1
+    return counts, mlist
+
+
+@njit(cache=True, inline="always")
+def _particle_cell(x, i, L, ncell):
+    c0 = min(max(int(x[i, 0] / L[0] * ncell[0]), 0), ncell[0] - 1)
+    c1 = min(max(int(x[i, 1] / L[1] * ncell[1]), 0), ncell[1] - 1)
+    c2 = min(max(int(x[i, 2] / L[2] * ncell[2]), 0), ncell[2] - 1)
+    return (c2 * ncell[1] + c1) * ncell[0] + c0
+
+
 @njit(cache=True, inline="always")
 def _entry_time(dx, dy, dz, ux, uy, uz, a, dt, lo):
     """Entry time t in [lo, dt] of a straight relative path that ends at d (inside the sphere
@@ -104,32 +158,25 @@ def find_hits(x, v, t_last, dt, L, c_end, vc, t_col, radius, cstart, corder, nce
     for i in prange(x.shape[0]):
         hit_col[i] = -1
         best = dt + 1.0
-        c0 = min(max(int(x[i, 0] / L[0] * ncell[0]), 0), ncell[0] - 1)
-        c1 = min(max(int(x[i, 1] / L[1] * ncell[1]), 0), ncell[1] - 1)
-        c2 = min(max(int(x[i, 2] / L[2] * ncell[2]), 0), ncell[2] - 1)
-        for dz in range(-1, 2):
-            for dy in range(-1, 2):
-                for dx in range(-1, 2):
-                    cc = ((((c2 + dz) % ncell[2]) * ncell[1] + (c1 + dy) % ncell[1]) * ncell[0]
-                          + (c0 + dx) % ncell[0])
-                    for q in range(cstart[cc], cstart[cc + 1]):
-                        j = corder[q]
-                        a = radius[j]
-                        ex = _min_image(x[i, 0] - c_end[j, 0], L[0])
-                        ey = _min_image(x[i, 1] - c_end[j, 1], L[1])
-                        ez = _min_image(x[i, 2] - c_end[j, 2], L[2])
-                        if ex * ex + ey * ey + ez * ez >= a * a:
-                            continue
-                        ux = v[i, 0] - vc[j, 0]
-                        uy = v[i, 1] - vc[j, 1]
-                        uz = v[i, 2] - vc[j, 2]
-                        if t_last[i] > 0.0 and ex * ux + ey * uy + ez * uz > 0.0:
-                            continue  # bounced already and on its way out: see push_out
-                        t = _entry_time(ex, ey, ez, ux, uy, uz, a, dt, t_last[i])
-                        if t < best or (t == best and j < hit_col[i]):
-                            best = t
-                            hit_col[i] = j
-                            hit_t[i] = t
+        cc = _particle_cell(x, i, L, ncell)
+        for q in range(cstart[cc], cstart[cc + 1]):
+            j = corder[q]
+            a = radius[j]
+            ex = _min_image(x[i, 0] - c_end[j, 0], L[0])
+            ey = _min_image(x[i, 1] - c_end[j, 1], L[1])
+            ez = _min_image(x[i, 2] - c_end[j, 2], L[2])
+            if ex * ex + ey * ey + ez * ez >= a * a:
+                continue
+            ux = v[i, 0] - vc[j, 0]
+            uy = v[i, 1] - vc[j, 1]
+            uz = v[i, 2] - vc[j, 2]
+            if t_last[i] > 0.0 and ex * ux + ey * uy + ez * uz > 0.0:
+                continue  # bounced already and on its way out: see push_out
+            t = _entry_time(ex, ey, ez, ux, uy, uz, a, dt, t_last[i])
+            if t < best:
+                best = t
+                hit_col[i] = j
+                hit_t[i] = t
 
 
 @njit(parallel=True, cache=True)
@@ -224,26 +271,20 @@ def push_out(x, img, c_end, radius, L, cstart, corder, ncell):
     n = x.shape[0]
     moved = np.zeros(n, dtype=np.int64)
     for i in prange(n):
-        c0 = min(max(int(x[i, 0] / L[0] * ncell[0]), 0), ncell[0] - 1)
-        c1 = min(max(int(x[i, 1] / L[1] * ncell[1]), 0), ncell[1] - 1)
-        c2 = min(max(int(x[i, 2] / L[2] * ncell[2]), 0), ncell[2] - 1)
-        for dz in range(-1, 2):
-            for dy in range(-1, 2):
-                for dx in range(-1, 2):
-                    cc = ((((c2 + dz) % ncell[2]) * ncell[1] + (c1 + dy) % ncell[1]) * ncell[0]
-                          + (c0 + dx) % ncell[0])
-                    for q in range(cstart[cc], cstart[cc + 1]):
-                        j = corder[q]
-                        a = radius[j]
-                        ex = _min_image(x[i, 0] - c_end[j, 0], L[0])
-                        ey = _min_image(x[i, 1] - c_end[j, 1], L[1])
-                        ez = _min_image(x[i, 2] - c_end[j, 2], L[2])
-                        r = math.sqrt(ex * ex + ey * ey + ez * ez)
-                        if r >= a or r == 0.0:
-                            continue
-                        f = a * (1.0 + 1e-12) / r
-                        _move(x, img, i, 0, c_end[j, 0] + f * ex, L[0])
-                        _move(x, img, i, 1, c_end[j, 1] + f * ey, L[1])
-                        _move(x, img, i, 2, c_end[j, 2] + f * ez, L[2])
-                        moved[i] = 1
+        cc = _particle_cell(x, i, L, ncell)
+        for q in range(cstart[cc], cstart[cc + 1]):
+            j = corder[q]
+            a = radius[j]
+            ex = _min_image(x[i, 0] - c_end[j, 0], L[0])
+            ey = _min_image(x[i, 1] - c_end[j, 1], L[1])
+            ez = _min_image(x[i, 2] - c_end[j, 2], L[2])
+            r = math.sqrt(ex * ex + ey * ey + ez * ez)
+            if r >= a or r == 0.0:
+                continue
+            f = a * (1.0 + 1e-12) / r
+            _move(x, img, i, 0, c_end[j, 0] + f * ex, L[0])
+            _move(x, img, i, 1, c_end[j, 1] + f * ey, L[1])
+            _move(x, img, i, 2, c_end[j, 2] + f * ez, L[2])
+            moved[i] = 1
+            break
     return moved.sum()

@@ -17,7 +17,6 @@ import numpy as np
 from nanorheo.core import rng
 from nanorheo.core.box import Box
 from nanorheo.core.errors import SimulationError, require
-from nanorheo.md._kernels import _bin
 from nanorheo.srd import _colloid_kernels as K
 
 RULES = {"slip": K.RULE_SLIP, "no-slip": K.RULE_NO_SLIP}
@@ -77,7 +76,9 @@ def bounce_back(state, colloids: Colloids, c0: np.ndarray, dt: float, rule: str,
             "must be 'push-out', 'warn' or 'error'")
     box: Box = state.box
     L = box.lengths
-    ncell = np.maximum(1, np.floor(L / (2.0 * colloids.radius.max()))).astype(np.int64)
+    # a grid of cells half a radius wide: each particle checks only the colloids reaching into
+    # its own cell (usually none)
+    ncell = np.maximum(1, np.floor(L / (0.5 * colloids.radius.min()))).astype(np.int64)
     c_end = np.ascontiguousarray(colloids.positions, dtype=np.float64).copy()
     v_mean = np.ascontiguousarray((c_end - np.asarray(c0)) / dt)
     vc = v_mean.copy()
@@ -89,7 +90,7 @@ def bounce_back(state, colloids: Colloids, c0: np.ndarray, dt: float, rule: str,
     key = rng.key(seed, timestep, rng.STREAM_COLLOID)
     bounces = 0
     for rnd in range(rounds):
-        _, corder, cstart = _bin(c_end - L * np.floor(c_end / L), L, ncell)
+        cstart, corder = K.colloid_map(c_end, colloids.radius, L, ncell)
         K.find_hits(state.positions, state.velocities, t_last, dt, L, c_end, vc, t_col,
                     colloids.radius, cstart, corder, ncell, hit_col, hit_t)
         idx = np.flatnonzero(hit_col >= 0)
@@ -104,7 +105,7 @@ def bounce_back(state, colloids: Colloids, c0: np.ndarray, dt: float, rule: str,
             colloids.inertia, ev_start, ev, RULES[rule], np.sqrt(kT / mass), key, rnd))
     colloids.velocities += vc - v_mean
     colloids.positions = c_end
-    _, corder, cstart = _bin(c_end - L * np.floor(c_end / L), L, ncell)
+    cstart, corder = K.colloid_map(c_end, colloids.radius, L, ncell)
     pushed = int(K.push_out(state.positions, state.images, c_end, colloids.radius, L, cstart,
                             corder, ncell))
     if pushed:
