@@ -177,7 +177,7 @@ def test_colloid_map_lists_every_colloid_reaching_a_cell():
     c = rg.random((12, 3)) * L * 1.5 - 2.0  # unwrapped, some outside the box
     radius = rg.uniform(0.5, 2.0, 12)
     ncell = np.array([9, 8, 10])
-    mstart, mlist = K.colloid_map(c, radius, L, ncell)
+    mstart, mlist = K.colloid_map(c, radius, L, ncell, 0.0)
     pts = rg.random((20000, 3)) * L
     d = pts[:, None] - c[None]
     d -= L * np.round(d / L)

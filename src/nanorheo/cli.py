@@ -51,6 +51,12 @@ def _parser() -> argparse.ArgumentParser:
     bs.add_argument("--repeats", type=int, default=3, help="timed repeats (median reported)")
     bs.add_argument("--no-lammps", action="store_true", help="skip the LAMMPS run")
     bs.add_argument("--json", action="store_true")
+    bc = bsub.add_parser("srd-colloid", help="343 colloids in SRD (the report's metric)")
+    bc.add_argument("--srd-steps", type=int, default=20)
+    bc.add_argument("--threads", type=int, default=None)
+    bc.add_argument("--repeats", type=int, default=3)
+    bc.add_argument("--no-lammps", action="store_true")
+    bc.add_argument("--json", action="store_true")
 
     d = sub.add_parser("design", help="map a real suspension onto solver parameters")
     dsub = d.add_subparsers(dest="solver", required=True)
@@ -145,8 +151,12 @@ def _cmd_theory(args) -> int:
 def _cmd_bench(args) -> int:
     from nanorheo.studies import bench
 
-    res = bench.srd(args.cells, args.density, args.steps, args.lam, args.threads,
-                    args.repeats, lammps=not args.no_lammps)
+    if args.solver == "srd-colloid":
+        res = bench.srd_colloid(args.srd_steps, args.threads, args.repeats,
+                                lammps=not args.no_lammps)
+    else:
+        res = bench.srd(args.cells, args.density, args.steps, args.lam, args.threads,
+                        args.repeats, lammps=not args.no_lammps)
     if args.json:
         print(json.dumps(res, indent=2))
     else:

@@ -76,10 +76,11 @@ def bounce_velocity(vx, vy, vz, nx, ny, nz, sx, sy, sz, rule, sigma, key, i, dra
 
 
 @njit(cache=True)
-def colloid_map(c_end, radius, L, ncell):
-    """For each cell of a grid of ``ncell`` cells per axis, the colloids whose sphere reaches
-    into it: cell c holds ``mlist[mstart[c]:mstart[c+1]]`` (CSR, increasing colloid index).
-    A particle then checks only the colloids of its own cell."""
+def colloid_map(c_end, radius, L, ncell, margin):
+    """For each cell of a grid of ``ncell`` cells per axis, the colloids whose sphere, grown by
+    ``margin`` [length], reaches into it: cell c holds ``mlist[mstart[c]:mstart[c+1]]`` (CSR,
+    increasing colloid index). A particle then checks only the colloids of its own cell; the
+    map stays valid while no colloid has moved by more than ``margin``."""
     nc = c_end.shape[0]
     ncells = ncell[0] * ncell[1] * ncell[2]
     h = L / ncell
@@ -92,7 +93,7 @@ def colloid_map(c_end, radius, L, ncell):
             mlist = np.empty(counts[ncells], dtype=np.int64)
             fill = counts[:ncells].copy()
         for j in range(nc):
-            a = radius[j]
+            a = radius[j] + margin
             lo = np.empty(3, dtype=np.int64)
             hi = np.empty(3, dtype=np.int64)
             for d in range(3):
@@ -144,7 +145,7 @@ def _entry_time(dx, dy, dz, ux, uy, uz, a, dt, lo):
 
 @njit(parallel=True, cache=True)
 def find_hits(x, v, t_last, dt, L, c_end, vc, t_col, radius, cstart, corder, ncell,
-              hit_col, hit_t):
+              candidates, hit_col, hit_t):
     """For every SRD particle inside a colloid at the end of the step, the colloid it entered
     first and when: hit_col[i] (-1: none), hit_t[i].
 
@@ -155,8 +156,9 @@ def find_hits(x, v, t_last, dt, L, c_end, vc, t_col, radius, cstart, corder, nce
     Colloids are binned at their end positions in ``ncell`` cells per axis (each at least a
     diameter wide; ``corder``/``cstart`` as nanorheo.md._kernels._bin).
     """
-    for i in prange(x.shape[0]):
-        hit_col[i] = -1
+    for k in prange(candidates.shape[0]):
+        i = candidates[k]
+        hit_col[k] = -1
         best = dt + 1.0
         cc = _particle_cell(x, i, L, ncell)
         for q in range(cstart[cc], cstart[cc + 1]):
@@ -175,8 +177,8 @@ def find_hits(x, v, t_last, dt, L, c_end, vc, t_col, radius, cstart, corder, nce
             t = _entry_time(ex, ey, ez, ux, uy, uz, a, dt, t_last[i])
             if t < best:
                 best = t
-                hit_col[i] = j
-                hit_t[i] = t
+                hit_col[k] = j
+                hit_t[k] = t
 
 
 @njit(parallel=True, cache=True)

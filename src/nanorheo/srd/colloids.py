@@ -84,28 +84,41 @@ def bounce_back(state, colloids: Colloids, c0: np.ndarray, dt: float, rule: str,
     vc = v_mean.copy()
     t_col = np.zeros(len(c_end))
     t_last = np.zeros(state.N)
-    hit_col = np.empty(state.N, dtype=np.int64)
-    hit_t = np.empty(state.N)
     mass = state.species[0].mass
     key = rng.key(seed, timestep, rng.STREAM_COLLOID)
+    # one colloid map for the whole step, valid while colloids move less than the margin
+    margin = 0.1 * float(colloids.radius.min())
+    mapped_at = c_end.copy()
+    cstart, corder = K.colloid_map(c_end, colloids.radius, L, ncell, margin)
+    candidates = np.arange(state.N, dtype=np.int64)  # first round: everybody
     bounces = 0
     for rnd in range(rounds):
-        cstart, corder = K.colloid_map(c_end, colloids.radius, L, ncell)
+        if np.abs(c_end - mapped_at).max(initial=0.0) > margin:
+            mapped_at = c_end.copy()
+            cstart, corder = K.colloid_map(c_end, colloids.radius, L, ncell, margin)
+        hit_col = np.empty(len(candidates), dtype=np.int64)
+        hit_t = np.empty(len(candidates))
         K.find_hits(state.positions, state.velocities, t_last, dt, L, c_end, vc, t_col,
-                    colloids.radius, cstart, corder, ncell, hit_col, hit_t)
-        idx = np.flatnonzero(hit_col >= 0)
-        if len(idx) == 0:
+                    colloids.radius, cstart, corder, ncell, candidates, hit_col, hit_t)
+        k = np.flatnonzero(hit_col >= 0)
+        if len(k) == 0:
             break
-        ev = idx[np.lexsort((idx, hit_t[idx], hit_col[idx]))]  # by colloid, time, index
+        k = k[np.lexsort((candidates[k], hit_t[k], hit_col[k]))]  # by colloid, time, index
+        ev = candidates[k]
         ev_start = np.zeros(len(c_end) + 1, dtype=np.int64)
-        np.cumsum(np.bincount(hit_col[ev], minlength=len(c_end)), out=ev_start[1:])
+        np.cumsum(np.bincount(hit_col[k], minlength=len(c_end)), out=ev_start[1:])
         bounces += int(K.process_hits(
             state.positions, state.velocities, state.images, t_last, dt, L, mass, c_end, vc,
             colloids.angular_velocities, t_col, colloids.radius, colloids.mass,
             colloids.inertia, ev_start, ev, RULES[rule], np.sqrt(kT / mass), key, rnd))
+        # after the first round, also the colloids' own moves (the impulses) may have engulfed
+        # a particle near a surface: scan everybody once more; later, only a particle that
+        # just bounced can have been sent into another colloid
+        candidates = ev if rnd >= 1 else np.arange(state.N, dtype=np.int64)
     colloids.velocities += vc - v_mean
     colloids.positions = c_end
-    cstart, corder = K.colloid_map(c_end, colloids.radius, L, ncell)
+    if np.abs(c_end - mapped_at).max(initial=0.0) > margin:
+        cstart, corder = K.colloid_map(c_end, colloids.radius, L, ncell, margin)
     pushed = int(K.push_out(state.positions, state.images, c_end, colloids.radius, L, cstart,
                             corder, ncell))
     if pushed:

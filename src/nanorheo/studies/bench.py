@@ -93,3 +93,80 @@ def _lammps_side(cells, density, steps, lam, ranks, repeats, ours) -> dict:
     return {"lammps_particle_steps_per_s": med, "lammps_ranks": ranks,
             "lammps_all_particle_steps_per_s": rates,
             "lammps_version": runs[0].get("lammps_version"), "ratio_vs_lammps": ours / med}
+
+
+# The report-like colloid system of the SRD-colloid benchmark (issue 3): colloid diameter 1 in a
+# 10^3 box on a 7^3 lattice (phi ~ 0.18), a0 = 0.25, M = 5, lambda = 0.6 a0, no-slip, WCA
+# colloids, 10 MD steps per SRD collision, colloid mass density-matched.
+COLLOID_BOX = 10.0
+COLLOID_LATTICE = 7
+COLLOID_A0 = 0.25
+
+
+def build_srd_colloid(seed: int = 1, md_steps: int = 10):
+    """The benchmark system as a Simulation (SRD fluid + ColloidSRDIntegrator)."""
+    import math
+
+    import numpy as np
+
+    from nanorheo.core.state import Species, State
+    from nanorheo.md.build import solvent_outside
+    from nanorheo.md.potential import PairPotential
+    from nanorheo.srd.colloids import Colloids
+    from nanorheo.srd.coupled import ColloidSRDIntegrator
+
+    box = Box(COLLOID_BOX, COLLOID_BOX, COLLOID_BOX)
+    h = COLLOID_BOX / COLLOID_LATTICE
+    g = (np.arange(COLLOID_LATTICE) + 0.5) * h
+    c = np.array(np.meshgrid(g, g, g, indexing="ij")).reshape(3, -1).T.copy()
+    radius = 0.5
+    x = solvent_outside(box, c, np.full(len(c), radius), 5.0, a0=COLLOID_A0, seed=seed)
+    rg = np.random.default_rng(seed)
+    v = rg.normal(0.0, 1.0, (len(x), 3))
+    v -= v.mean(axis=0)
+    state = State(box, x, v, species=[Species("srd")])
+    rho = 5.0 / COLLOID_A0**3
+    colloids = Colloids(c, rg.normal(0.0, math.sqrt(1.0 / (rho * math.pi / 6)), (len(c), 3)),
+                        np.zeros((len(c), 3)), radius, rho * math.pi / 6)
+    sim = Simulation(state, seed=seed)
+    wca = PairPotential("wca", rcut=2 ** (1 / 6) * 2 * radius + 1e-9, eps=1.0, sigma_add=0.0)
+    sim.operations.integrator = ColloidSRDIntegrator(
+        SRDIntegrator(dt=0.6 * COLLOID_A0, a0=COLLOID_A0), colloids, wca, md_steps=md_steps,
+        rule="no-slip")
+    return sim
+
+
+def srd_colloid(srd_steps: int = 20, threads: int | None = None, repeats: int = 3,
+                lammps: bool = True) -> dict:
+    """CPU seconds per colloid per MD step of the coupled SRD–colloid method (the report's
+    metric), median of ``repeats``, LAMMPS ``fix srd`` on the same system when installed."""
+    threads = set_threads(threads)
+    sim = build_srd_colloid()
+    integ = sim.operations.integrator
+    sim.run(2, progress=False)  # compile and warm up
+    walls = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        sim.run(srd_steps, progress=False)
+        walls.append(time.perf_counter() - t0)
+    wall = statistics.median(walls)
+    n_col = len(integ.colloids.radius)
+    md_steps = srd_steps * integ.md_steps
+    out = {"colloids": n_col, "srd_particles": sim.state.N, "srd_steps": srd_steps,
+           "md_steps": md_steps, "wall_s": wall, "threads": threads,
+           "cpu_s_per_colloid_step": wall * threads / (n_col * md_steps),
+           "all_wall_s": walls, "bounces_per_srd_step": integ.bounces / sim.timestep,
+           "pushed_per_srd_step": integ.pushed / sim.timestep}
+    if lammps:
+        from nanorheo.backends import lammps as lmp
+
+        if not lmp.lammps_available() or not hasattr(lmp, "run_srd_colloid"):
+            out["lammps"] = "not available"
+        else:
+            runs = [lmp.run_srd_colloid(srd_steps=srd_steps, ranks=threads, seed=1 + k)
+                    for k in range(repeats)]
+            ref = statistics.median(r["cpu_s_per_colloid_step"] for r in runs)
+            out.update({"lammps_cpu_s_per_colloid_step": ref, "lammps_ranks": threads,
+                        "lammps_all": [r["cpu_s_per_colloid_step"] for r in runs],
+                        "speedup_vs_lammps": ref / out["cpu_s_per_colloid_step"]})
+    return out
