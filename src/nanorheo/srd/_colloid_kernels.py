@@ -290,3 +290,37 @@ def push_out(x, img, c_end, radius, L, cstart, corder, ncell):
             moved[i] = 1
             break
     return moved.sum()
+
+
+@njit(parallel=True, cache=True)
+def group_events(candidates, hit_col, hit_t, n_colloids):
+    """Events (particles with hit_col >= 0) grouped by colloid and sorted by (time, index)
+    within each: colloid j's particles are ``ev[ev_start[j]:ev_start[j+1]]``."""
+    ev_start = np.zeros(n_colloids + 1, dtype=np.int64)
+    for k in range(hit_col.shape[0]):
+        if hit_col[k] >= 0:
+            ev_start[hit_col[k] + 1] += 1
+    for j in range(n_colloids):
+        ev_start[j + 1] += ev_start[j]
+    ev = np.empty(ev_start[n_colloids], dtype=np.int64)
+    times = np.empty(ev_start[n_colloids])
+    fill = ev_start[:n_colloids].copy()
+    for k in range(hit_col.shape[0]):
+        j = hit_col[k]
+        if j >= 0:
+            ev[fill[j]] = candidates[k]
+            times[fill[j]] = hit_t[k]
+            fill[j] += 1
+    for j in prange(n_colloids):
+        # insertion sort by (time, particle index): groups are short
+        for a in range(ev_start[j] + 1, ev_start[j + 1]):
+            ta = times[a]
+            ia = ev[a]
+            b = a - 1
+            while b >= ev_start[j] and (times[b] > ta or (times[b] == ta and ev[b] > ia)):
+                times[b + 1] = times[b]
+                ev[b + 1] = ev[b]
+                b -= 1
+            times[b + 1] = ta
+            ev[b + 1] = ia
+    return ev_start, ev

@@ -90,23 +90,20 @@ def bounce_back(state, colloids: Colloids, c0: np.ndarray, dt: float, rule: str,
     margin = 0.1 * float(colloids.radius.min())
     mapped_at = c_end.copy()
     cstart, corder = K.colloid_map(c_end, colloids.radius, L, ncell, margin)
-    candidates = np.arange(state.N, dtype=np.int64)  # first round: everybody
+    everybody = np.arange(state.N, dtype=np.int64)
+    candidates = everybody  # first round: everybody
+    hit_all = (np.empty(state.N, dtype=np.int64), np.empty(state.N))
     bounces = 0
     for rnd in range(rounds):
         if np.abs(c_end - mapped_at).max(initial=0.0) > margin:
             mapped_at = c_end.copy()
             cstart, corder = K.colloid_map(c_end, colloids.radius, L, ncell, margin)
-        hit_col = np.empty(len(candidates), dtype=np.int64)
-        hit_t = np.empty(len(candidates))
+        hit_col, hit_t = (hit_all[0][:len(candidates)], hit_all[1][:len(candidates)])
         K.find_hits(state.positions, state.velocities, t_last, dt, L, c_end, vc, t_col,
                     colloids.radius, cstart, corder, ncell, candidates, hit_col, hit_t)
-        k = np.flatnonzero(hit_col >= 0)
-        if len(k) == 0:
+        ev_start, ev = K.group_events(candidates, hit_col, hit_t, len(c_end))
+        if len(ev) == 0:
             break
-        k = k[np.lexsort((candidates[k], hit_t[k], hit_col[k]))]  # by colloid, time, index
-        ev = candidates[k]
-        ev_start = np.zeros(len(c_end) + 1, dtype=np.int64)
-        np.cumsum(np.bincount(hit_col[k], minlength=len(c_end)), out=ev_start[1:])
         bounces += int(K.process_hits(
             state.positions, state.velocities, state.images, t_last, dt, L, mass, c_end, vc,
             colloids.angular_velocities, t_col, colloids.radius, colloids.mass,
@@ -114,7 +111,7 @@ def bounce_back(state, colloids: Colloids, c0: np.ndarray, dt: float, rule: str,
         # after the first round, also the colloids' own moves (the impulses) may have engulfed
         # a particle near a surface: scan everybody once more; later, only a particle that
         # just bounced can have been sent into another colloid
-        candidates = ev if rnd >= 1 else np.arange(state.N, dtype=np.int64)
+        candidates = ev if rnd >= 1 else everybody
     colloids.velocities += vc - v_mean
     colloids.positions = c_end
     if np.abs(c_end - mapped_at).max(initial=0.0) > margin:
