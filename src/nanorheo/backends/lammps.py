@@ -955,31 +955,20 @@ def run_srd_pure(
         raise ValueError("need ranks >= 1 and warmup >= 0")
     if not shift and float(lam) < _MIN_LAMBDA_NO_SHIFT:
         raise ValueError(f"LAMMPS fix srd needs shift=True when lam < {_MIN_LAMBDA_NO_SHIFT}")
+    args = ["--cells", str(int(cells)), "--density", repr(float(density)), "--steps",
+            str(int(steps)), "--lam", repr(float(lam)), "--seed", str(int(seed)), "--warmup",
+            str(int(warmup))] + ([] if shift else ["--no-shift"])
+    return _benchmark(int(ranks), args, timeout, "particle_steps_per_s")
+
+
+def _benchmark(ranks: int, args: list[str], timeout: float, required: str) -> dict:
+    """Run the worker (``python -m nanorheo.backends.lammps ARGS --workdir TMP``) on ``ranks``
+    MPI ranks and return its JSON result, which must contain ``required``."""
     with tempfile.TemporaryDirectory(prefix="nanorheo-lammps-") as tmp:
-        cmd = _launch_prefix(int(ranks)) + [
-            sys.executable,
-            "-m",
-            _MODULE,
-            "--cells",
-            str(int(cells)),
-            "--density",
-            repr(float(density)),
-            "--steps",
-            str(int(steps)),
-            "--lam",
-            repr(float(lam)),
-            "--seed",
-            str(int(seed)),
-            "--warmup",
-            str(int(warmup)),
-            "--workdir",
-            tmp,
-        ]
-        if not shift:
-            cmd.append("--no-shift")
+        cmd = _launch_prefix(ranks) + [sys.executable, "-m", _MODULE, *args, "--workdir", tmp]
         rc, out, err = _run_worker(cmd, timeout=timeout, cwd=tmp)
     result = _last_json(out)
-    if rc != 0 or result is None or "particle_steps_per_s" not in result:
+    if rc != 0 or result is None or required not in result:
         raise RuntimeError(
             f"LAMMPS worker failed (rc={rc}): {shlex.join(cmd)}\n"
             f"--- stdout ---\n{out[-3000:]}\n--- stderr ---\n{err[-3000:]}"
@@ -1051,34 +1040,10 @@ def run_srd_colloid(
     """
     if int(srd_steps) < 1 or int(ranks) < 1 or int(warmup_srd_steps) < 0:
         raise ValueError("need srd_steps >= 1, ranks >= 1 and warmup_srd_steps >= 0")
-    with tempfile.TemporaryDirectory(prefix="nanorheo-lammps-") as tmp:
-        cmd = _launch_prefix(int(ranks)) + [
-            sys.executable,
-            "-m",
-            _MODULE,
-            "--colloid",
-            "--srd-steps",
-            str(int(srd_steps)),
-            "--warmup-srd-steps",
-            str(int(warmup_srd_steps)),
-            "--seed",
-            str(int(seed)),
-            "--workdir",
-            tmp,
-        ]
-        rc, out, err = _run_worker(cmd, timeout=timeout, cwd=tmp)
-    result = _last_json(out)
-    if rc != 0 or result is None or "cpu_s_per_colloid_step" not in result:
-        raise RuntimeError(
-            f"LAMMPS worker failed (rc={rc}): {shlex.join(cmd)}\n"
-            f"--- stdout ---\n{out[-3000:]}\n--- stderr ---\n{err[-3000:]}"
-        )
-    result["command"] = shlex.join(cmd)
-    return result
+    args = ["--colloid", "--srd-steps", str(int(srd_steps)), "--warmup-srd-steps",
+            str(int(warmup_srd_steps)), "--seed", str(int(seed))]
+    return _benchmark(int(ranks), args, timeout, "cpu_s_per_colloid_step")
 
-
-if __name__ == "__main__":
-    sys.exit(main())
 
 
 # ----------------------------------------------------------------------------
@@ -1114,3 +1079,7 @@ def pair_table(setup: list[str], itype: int, jtype: int, r_lo: float, r_hi: floa
                 rows.append([float(p) for p in parts[1:]])
     data = np.array(rows)
     return {"r": data[:, 0], "energy": data[:, 1], "force": data[:, 2]}
+
+
+if __name__ == "__main__":
+    sys.exit(main())

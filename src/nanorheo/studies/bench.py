@@ -32,12 +32,7 @@ def srd(cells: int, density: float, steps: int, lam: float = 0.1, threads: int |
     state = random_fluid(Box(cells, cells, cells), density, seed=1)
     sim = Simulation(state, seed=1)
     sim.operations.integrator = SRDIntegrator(dt=lam)
-    sim.run(WARMUP_STEPS, progress=False)  # compiles and warms the caches
-    walls = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        sim.run(steps, progress=False)
-        walls.append(time.perf_counter() - t0)
+    walls = _timed_runs(sim, WARMUP_STEPS, steps, repeats)
     wall = statistics.median(walls)
     out = {
         "particles": state.N, "steps": steps, "wall_s": wall,
@@ -50,6 +45,17 @@ def srd(cells: int, density: float, steps: int, lam: float = 0.1, threads: int |
         out.update(_lammps_side(cells, density, steps, lam, threads, repeats,
                                 out["particle_steps_per_s"]))
     return out
+
+
+def _timed_runs(sim: Simulation, warmup: int, steps: int, repeats: int) -> list[float]:
+    """Wall times [s] of ``repeats`` runs of ``steps`` after ``warmup`` untimed steps."""
+    sim.run(warmup, progress=False)  # compiles and warms the caches
+    walls = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        sim.run(steps, progress=False)
+        walls.append(time.perf_counter() - t0)
+    return walls
 
 
 def _warm_up_kernels(lam: float) -> None:
@@ -143,12 +149,7 @@ def srd_colloid(srd_steps: int = 20, threads: int | None = None, repeats: int = 
     threads = set_threads(threads)
     sim = build_srd_colloid()
     integ = sim.operations.integrator
-    sim.run(2, progress=False)  # compile and warm up
-    walls = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        sim.run(srd_steps, progress=False)
-        walls.append(time.perf_counter() - t0)
+    walls = _timed_runs(sim, 2, srd_steps, repeats)
     wall = statistics.median(walls)
     n_col = len(integ.colloids.radius)
     md_steps = srd_steps * integ.md_steps
