@@ -157,3 +157,18 @@ def test_print_config_roundtrip(tmp_path, capsys):
     p = tmp_path / "default.toml"
     p.write_text(text)
     assert cfg.load(p) == cfg.default()
+
+
+def test_bench_rejects_bad_arguments(capsys):
+    assert cli.main(["bench", "srd", "--steps", "0", "--no-lammps"]) == 2
+    assert "--steps = 0: must be an integer >= 1" in capsys.readouterr().err
+    assert cli.main(["bench", "srd-colloid", "--repeats", "0", "--no-lammps"]) == 2
+    assert "--repeats = 0: must be an integer >= 1" in capsys.readouterr().err
+
+
+def test_bench_srd_small_json(capsys):
+    assert cli.main(["bench", "srd", "--cells", "6", "--steps", "5", "--repeats", "1",
+                     "--no-lammps", "--json"]) == 0
+    res = json.loads(capsys.readouterr().out)
+    assert res["particles"] == 5 * 216 and res["steps"] == 5
+    assert res["particle_steps_per_s"] > 0 and res["bytes_per_particle"] > 0

@@ -16,6 +16,7 @@ import time
 import numba
 
 from nanorheo.core.box import Box
+from nanorheo.core.errors import require
 from nanorheo.simulation import Simulation, set_threads
 from nanorheo.srd import SRDIntegrator
 from nanorheo.srd.build import random_fluid
@@ -26,6 +27,10 @@ WARMUP_STEPS = 20
 def srd(cells: int, density: float, steps: int, lam: float = 0.1, threads: int | None = None,
         repeats: int = 3, lammps: bool = True) -> dict:
     """Particle-steps per second of the pure SRD fluid (median of ``repeats``)."""
+    require(int(cells) >= 1, "--cells", cells, "must be an integer >= 1")
+    require(int(steps) >= 1, "--steps", steps, "must be an integer >= 1")
+    require(int(repeats) >= 1, "--repeats", repeats, "must be an integer >= 1")
+    require(lam > 0, "--lam", lam, "must be > 0")
     threads = set_threads(threads)
     _warm_up_kernels(lam)
     baseline = _rss_now()
@@ -146,6 +151,8 @@ def srd_colloid(srd_steps: int = 20, threads: int | None = None, repeats: int = 
                 lammps: bool = True) -> dict:
     """CPU seconds per colloid per MD step of the coupled SRD–colloid method (the report's
     metric), median of ``repeats``, LAMMPS ``fix srd`` on the same system when installed."""
+    require(int(srd_steps) >= 1, "--srd-steps", srd_steps, "must be an integer >= 1")
+    require(int(repeats) >= 1, "--repeats", repeats, "must be an integer >= 1")
     threads = set_threads(threads)
     sim = build_srd_colloid()
     integ = sim.operations.integrator
