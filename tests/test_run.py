@@ -171,4 +171,4 @@ def test_bench_srd_small_json(capsys):
                      "--no-lammps", "--json"]) == 0
     res = json.loads(capsys.readouterr().out)
     assert res["particles"] == 5 * 216 and res["steps"] == 5
-    assert res["particle_steps_per_s"] > 0 and res["bytes_per_particle"] > 0
+    assert res["particle_steps_per_s"] > 0 and res["bytes_per_particle"] >= 0

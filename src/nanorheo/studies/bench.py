@@ -44,7 +44,9 @@ def srd(cells: int, density: float, steps: int, lam: float = 0.1, threads: int |
         "particle_steps_per_s": state.N * steps / wall, "threads": threads,
         "repeats": repeats, "all_wall_s": walls, "numba_threading_layer": _layer(),
         "peak_rss_mib": _peak_rss() / 2**20,
-        "bytes_per_particle": (_peak_rss() - baseline) / state.N,
+        # peak above the baseline; statm and getrusage differ by ~100 kB, so this is
+        # meaningful for large systems only (clamped at 0 for tiny ones)
+        "bytes_per_particle": max(_peak_rss() - baseline, 0) / state.N,
     }
     if lammps:
         out.update(_lammps_side(cells, density, steps, lam, threads, repeats,
