@@ -34,6 +34,13 @@ def _min_image(d, L):
 
 
 @njit(cache=True, inline="always")
+def _offset(x, i, cx, cy, cz, L):
+    """Minimum-image offset of particle i from the point (cx, cy, cz)."""
+    return (_min_image(x[i, 0] - cx, L[0]), _min_image(x[i, 1] - cy, L[1]),
+            _min_image(x[i, 2] - cz, L[2]))
+
+
+@njit(cache=True, inline="always")
 def _move(x, img, i, d, target, L):
     """Move coordinate d of particle i to ``target`` (any periodic image), wrapping into
     [0, L) and counting the crossing in ``img``."""
@@ -153,8 +160,6 @@ def find_hits(x, v, t_last, dt, L, c_end, vc, t_col, radius, cstart, corder, nce
     colloid j in a straight line at vc[j]; both end positions are given. A particle that
     bounced already this step and moves outwards relative to the colloid is left to
     :func:`push_out`.
-    Colloids are binned at their end positions in ``ncell`` cells per axis (each at least a
-    diameter wide; ``corder``/``cstart`` as nanorheo.md._kernels._bin).
     """
     for k in prange(candidates.shape[0]):
         i = candidates[k]
@@ -164,9 +169,7 @@ def find_hits(x, v, t_last, dt, L, c_end, vc, t_col, radius, cstart, corder, nce
         for q in range(cstart[cc], cstart[cc + 1]):
             j = corder[q]
             a = radius[j]
-            ex = _min_image(x[i, 0] - c_end[j, 0], L[0])
-            ey = _min_image(x[i, 1] - c_end[j, 1], L[1])
-            ez = _min_image(x[i, 2] - c_end[j, 2], L[2])
+            ex, ey, ez = _offset(x, i, c_end[j, 0], c_end[j, 1], c_end[j, 2], L)
             if ex * ex + ey * ey + ez * ez >= a * a:
                 continue
             ux = v[i, 0] - vc[j, 0]
@@ -211,9 +214,8 @@ def process_hits(x, v, img, t_last, dt, L, mass, c_end, vc, omega, t_col, radius
         s2 = c_end[j, 2] - V2 * (dt - ts)
         for e in range(ev_start[j], ev_start[j + 1]):
             i = ev_particle[e]
-            ex = _min_image(x[i, 0] - (s0 + V0 * (dt - ts)), L[0])
-            ey = _min_image(x[i, 1] - (s1 + V1 * (dt - ts)), L[1])
-            ez = _min_image(x[i, 2] - (s2 + V2 * (dt - ts)), L[2])
+            ex, ey, ez = _offset(x, i, s0 + V0 * (dt - ts), s1 + V1 * (dt - ts),
+                                 s2 + V2 * (dt - ts), L)
             if ex * ex + ey * ey + ez * ez >= a * a:
                 continue
             ux = v[i, 0] - V0
@@ -277,9 +279,7 @@ def push_out(x, img, c_end, radius, L, cstart, corder, ncell):
         for q in range(cstart[cc], cstart[cc + 1]):
             j = corder[q]
             a = radius[j]
-            ex = _min_image(x[i, 0] - c_end[j, 0], L[0])
-            ey = _min_image(x[i, 1] - c_end[j, 1], L[1])
-            ez = _min_image(x[i, 2] - c_end[j, 2], L[2])
+            ex, ey, ez = _offset(x, i, c_end[j, 0], c_end[j, 1], c_end[j, 2], L)
             r = math.sqrt(ex * ex + ey * ey + ez * ez)
             if r >= a or r == 0.0:
                 continue
