@@ -188,3 +188,26 @@ def test_colloid_map_lists_every_colloid_reaching_a_cell():
     for p in range(len(pts)):
         listed = set(mlist[mstart[cells[p]]:mstart[cells[p] + 1]])
         assert set(np.flatnonzero(inside[p])) <= listed
+
+
+def test_virtual_cells_fill_the_colloid_volume():
+    """Virtual particles of a colloid (radius 1.3, a0 = 0.5, M = 5): their number is M per
+    covered cell volume, and without noise (kT = 0) their momentum is that of the rigid body."""
+    c = np.array([[3.1, 2.9, 3.3]])
+    vc = np.array([[0.3, -0.2, 0.1]])
+    omega = np.array([[0.0, 0.0, 0.7]])
+    a0, M = 0.5, 5.0
+    key = rng.key(1, 2, rng.STREAM_VIRTUAL)
+    cells, sums, lever = K.virtual_cells(c, vc, omega, np.array([1.3]), a0,
+                                         np.array([0.1, -0.2, 0.05]), np.array([14, 14, 14]),
+                                         M, 0.0, key, 5, 400)
+    used = cells[0] >= 0
+    n_v = sums[0, used, 3]
+    expected = M * 4 / 3 * math.pi * 1.3**3 / a0**3
+    assert abs(n_v.sum() - expected) < 0.03 * expected  # sampling (5^3 points) + rounding
+    assert len(set(cells[0, used])) == used.sum()  # each cell once
+    # rigid-body momentum: n_v (v_c + omega x r) per cell, exactly at kT = 0
+    rigid = n_v[:, None] * (vc[0] + np.cross(omega[0], lever[0, used]))
+    np.testing.assert_allclose(sums[0, used, :3], rigid, atol=1e-12)
+    # the levers average to the centre (a full sphere)
+    assert np.abs((n_v[:, None] * lever[0, used]).sum(0) / n_v.sum()).max() < 0.05

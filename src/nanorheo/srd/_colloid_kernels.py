@@ -324,3 +324,75 @@ def group_events(candidates, hit_col, hit_t, n_colloids):
             times[b + 1] = ta
             ev[b + 1] = ia
     return ev_start, ev
+
+
+@njit(parallel=True, cache=True)
+def virtual_cells(c_pos, vc, omega, radius, a0, shift, dims, density, kT_over_m, key,
+                  samples, max_cells):
+    """Virtual particles filling the parts of collision cells covered by colloids.
+
+    For colloid j (centre c_pos[j], wrapped), every cell of the grid shifted by ``shift``
+    (cell k spans [k a0 + s, (k+1) a0 + s) per axis, ``dims`` cells per axis, periodic) that
+    it covers is sampled on ``samples``^3 points: the covered fraction f and the centroid r of
+    the covered part. n_v = M f rounded stochastically; their total momentum per unit mass is
+    n_v (v_c + omega x (r - c)) plus Gaussian noise of variance n_v kT/m per component.
+    Returns per colloid (max_cells slots): flat cell index (-1: unused), (P_v, n_v) and the
+    lever r - c of each cut cell.
+    """
+    nc = c_pos.shape[0]
+    cells = np.full((nc, max_cells), -1, dtype=np.int64)
+    sums = np.zeros((nc, max_cells, 4))
+    lever = np.zeros((nc, max_cells, 3))
+    inv = 1.0 / samples
+    for j in prange(nc):
+        a = radius[j]
+        lo = np.empty(3, dtype=np.int64)
+        hi = np.empty(3, dtype=np.int64)
+        for d in range(3):
+            lo[d] = int(math.floor((c_pos[j, d] - a - shift[d]) / a0))
+            hi[d] = int(math.floor((c_pos[j, d] + a - shift[d]) / a0))
+        slot = 0
+        for kz in range(lo[2], hi[2] + 1):
+            for ky in range(lo[1], hi[1] + 1):
+                for kx in range(lo[0], hi[0] + 1):
+                    n_in = 0
+                    sx = 0.0
+                    sy = 0.0
+                    sz = 0.0
+                    for qz in range(samples):
+                        pz = (kz + (qz + 0.5) * inv) * a0 + shift[2] - c_pos[j, 2]
+                        for qy in range(samples):
+                            py = (ky + (qy + 0.5) * inv) * a0 + shift[1] - c_pos[j, 1]
+                            for qx in range(samples):
+                                px = (kx + (qx + 0.5) * inv) * a0 + shift[0] - c_pos[j, 0]
+                                if px * px + py * py + pz * pz < a * a:
+                                    n_in += 1
+                                    sx += px
+                                    sy += py
+                                    sz += pz
+                    if n_in == 0 or slot >= max_cells:
+                        continue
+                    expected = density * n_in * inv * inv * inv
+                    nv = int(expected)
+                    if uniform(key, j, 4 * slot) < expected - nv:
+                        nv += 1
+                    if nv == 0:
+                        continue
+                    rx = sx / n_in
+                    ry = sy / n_in
+                    rz = sz / n_in
+                    sd = math.sqrt(nv * kT_over_m)
+                    flat = (((kz % dims[2]) * dims[1] + ky % dims[1]) * dims[0] + kx % dims[0])
+                    cells[j, slot] = flat
+                    sums[j, slot, 0] = nv * (vc[j, 0] + omega[j, 1] * rz - omega[j, 2] * ry) \
+                        + sd * normal(key, j, 2 * slot + 1)
+                    sums[j, slot, 1] = nv * (vc[j, 1] + omega[j, 2] * rx - omega[j, 0] * rz) \
+                        + sd * normal(key, j, 2 * slot + 2 + 2 * max_cells)
+                    sums[j, slot, 2] = nv * (vc[j, 2] + omega[j, 0] * ry - omega[j, 1] * rx) \
+                        + sd * normal(key, j, 2 * slot + 3 + 4 * max_cells)
+                    sums[j, slot, 3] = nv
+                    lever[j, slot, 0] = rx
+                    lever[j, slot, 1] = ry
+                    lever[j, slot, 2] = rz
+                    slot += 1
+    return cells, sums, lever

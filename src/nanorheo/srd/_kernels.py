@@ -560,3 +560,30 @@ def select_swap_pairs(x, v, axis_flow, axis_grad, lo_a, hi_a, lo_b, hi_b, nswap,
                 _insert_top(fa, idx_a, va[c, k], ia[c, k])
             if ib[c, k] >= 0:
                 _insert_top(fb, idx_b, vb[c, k], ib[c, k])
+
+
+@njit(cache=True)
+def add_cell_sums(partial, touched, cells, sums):
+    """Add extra (momentum per unit mass (3), count) to chunk 0's cell sums, in the given order
+    (virtual particles of cells cut by colloids); call before :func:`collide_cells`."""
+    for k in range(cells.shape[0]):
+        c = cells[k]
+        touched[0, c >> _BLOCK_BITS] = 1
+        for q in range(4):
+            partial[0, c, q] += sums[k, q]
+
+
+@njit(cache=True)
+def virtual_impulse(data, cells, sums, out):
+    """Momentum per unit mass the real particles of each listed cell gained in the collision
+    whose cell data (u, f R) is ``data``, when the cell also held virtual particles of total
+    momentum P_v and number n_v (``sums``): (f R - I)(n_v u - P_v), into ``out`` (K, 3)."""
+    for k in range(cells.shape[0]):
+        c = cells[k]
+        nv = sums[k, 3]
+        d0 = nv * data[c, 0] - sums[k, 0]
+        d1 = nv * data[c, 1] - sums[k, 1]
+        d2 = nv * data[c, 2] - sums[k, 2]
+        out[k, 0] = (data[c, 3] - 1.0) * d0 + data[c, 4] * d1 + data[c, 5] * d2
+        out[k, 1] = data[c, 6] * d0 + (data[c, 7] - 1.0) * d1 + data[c, 8] * d2
+        out[k, 2] = data[c, 9] * d0 + data[c, 10] * d1 + (data[c, 11] - 1.0) * d2

@@ -36,13 +36,16 @@ class ColloidSRDIntegrator(Integrator):
     rule : ``"no-slip"`` (stochastic) or ``"slip"`` bounce-back.
     inside : what to do with SRD particles left inside a colloid: ``"push-out"``, ``"warn"``,
         ``"error"``.
+    virtual : fill the parts of collision cells covered by colloids with virtual particles
+        moving with the colloid surface (at kT), M per full cell; their collision impulse goes
+        to the colloid.
     """
 
     name = "integrator"
 
     def __init__(self, srd: SRDIntegrator, colloids: Colloids,
                  potential: PairPotential | None = None, md_steps: int = 10,
-                 rule: str = "no-slip", inside: str = "push-out"):
+                 rule: str = "no-slip", inside: str = "push-out", virtual: bool = True):
         require(srd.collision_period == 1, "srd.collision_period", srd.collision_period,
                 "must be 1 with colloids")
         require(srd.walls is None, "srd.walls", srd.walls, "are not supported with colloids")
@@ -50,6 +53,7 @@ class ColloidSRDIntegrator(Integrator):
         require(rule in RULES, "colloids.rule", rule, f"must be one of {list(RULES)}")
         self.srd, self.colloids, self.potential = srd, colloids, potential
         self.md_steps, self.rule, self.inside = int(md_steps), rule, inside
+        self.virtual = bool(virtual)
         self.dt = srd.dt
         self.bounces = 0
         self.pushed = 0
@@ -71,6 +75,10 @@ class ColloidSRDIntegrator(Integrator):
                          col.radius, box)
         self._box = box
         self._seed = sim.seed
+        self._density = sim.state.N * self.srd.a0**3 / box.volume / (
+            1.0 - 4.0 / 3.0 * np.pi * float((col.radius**3).sum()) / box.volume)
+        if self.virtual:
+            self.srd.virtual_source = self
         self._kT = self.srd.kT
         self._forces = np.zeros_like(col.positions)
         self._energy = np.zeros(len(col.radius))
@@ -88,9 +96,39 @@ class ColloidSRDIntegrator(Integrator):
     def potential_energy(self) -> float:
         return float(self._energy.sum())
 
+    def virtual_sums(self, timestep: int, shift: np.ndarray, grid):
+        """Virtual particles of the cells cut by colloids at the start of the step (the SRD
+        collision's grid): flat cells (K,) and sums (K, 4) of momentum/m and count."""
+        from nanorheo.core import rng
+        from nanorheo.srd._colloid_kernels import virtual_cells
+
+        col, L = self.colloids, self._box.lengths
+        a0 = self.srd.a0
+        max_cells = int((2 * float(col.radius.max()) / a0 + 3) ** 3)
+        c = self._c0 - L * np.floor(self._c0 / L)
+        cells, sums, lever = virtual_cells(
+            c, self._v0, self._w0, col.radius, a0, np.asarray(shift, float),
+            np.array(grid.layers, dtype=np.int64), self._density, self._kT / self._srd_mass,
+            rng.key(self._seed, timestep, rng.STREAM_VIRTUAL), 3, max_cells)
+        used = cells >= 0
+        self._v_owner = np.nonzero(used)[0]
+        self._v_lever = lever[used]
+        return cells[used], sums[used]
+
+    def take_impulse(self, dp: np.ndarray) -> None:
+        """The colloids lose the momentum the real particles of their cut cells gained."""
+        col = self.colloids
+        j = self._v_owner
+        np.subtract.at(col.velocities, j, dp / col.mass[j, None])
+        np.subtract.at(col.angular_velocities, j,
+                       np.cross(self._v_lever, dp) / col.inertia[j, None])
+
     def advance(self, sim, timestep: int) -> None:
         col = self.colloids
         c0 = col.positions.copy()
+        self._c0, self._v0 = c0, col.velocities.copy()
+        self._w0 = col.angular_velocities.copy()
+        self._srd_mass = sim.state.species[0].mass
         h = self.dt / self.md_steps
         inv_m = 1.0 / col.mass[:, None]
         for _ in range(self.md_steps):

@@ -69,6 +69,9 @@ class SRDIntegrator(Integrator):
         require(walls is None or self.collision_period == 1, "srd.collision_period",
                 collision_period, "must be 1 with walls")
         self.walls = walls
+        #: optional provider of virtual particles in cells cut by obstacles (colloids), with
+        #: ``virtual_sums(timestep, shift, grid) -> (cells, sums)`` and ``take_impulse(dp)``
+        self.virtual_source = None
         #: x-momentum per unit mass given to the fluid by the top minus the bottom wall, folded
         #: from bounce-backs (per particle, ``_bounce_dp``) and wall-cell collisions
         self._wall_dp = np.zeros(1)
@@ -174,6 +177,10 @@ class SRDIntegrator(Integrator):
             self._binned_for, self._binned_positions = timestep, st.positions
         if self.sort_every and self.collisions % self.sort_every == 0:
             self.sort_by_cell(st)  # by this collision's cells (counted in collisions: restarts)
+        vsrc = self.virtual_source
+        if vsrc is not None:  # virtual particles of cells cut by colloids join the cell sums
+            v_cells, v_sums = vsrc.virtual_sums(timestep, self.grid_shift(timestep), self.grid)
+            _kernels.add_cell_sums(self._partial, self._touched, v_cells, v_sums)
         wall_m, nxy, jb, jt = self._wall_layers(timestep)
         w = self.walls
         u_bot, u_top = (w.u_bottom, w.u_top) if w is not None else (0.0, 0.0)
@@ -184,6 +191,10 @@ class SRDIntegrator(Integrator):
             rng.key(self._seed, timestep, rng.STREAM_THERMOSTAT), self._rule, self._cos_a,
             self._sin_a, self._thermo, self.kT / self._mass, wall_m, nxy, jb, jt, u_bot, u_top,
             rng.key(self._seed, timestep, rng.STREAM_WALL), self._ubar, self._wall_dp)
+        if vsrc is not None:  # what the real particles gained, the colloids lose
+            dp = np.empty((len(v_cells), 3))
+            _kernels.virtual_impulse(self._data, v_cells, v_sums, dp)
+            vsrc.take_impulse(self._mass * dp)
         ox, oy, oz = self._offsets(timestep + 1) if collide_next else self.grid.offsets(None)
         lx, ly, lz = self._L
         _kernels.rotate_stream_bin(st.positions, st.velocities, st.images, self._cell,
