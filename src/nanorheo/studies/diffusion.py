@@ -1,0 +1,54 @@
+"""Diffusion of one colloid in the SRD solvent against Stokes–Einstein (issue 3 validation)."""
+
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+
+from nanorheo.analysis.msd import diffusion, yeh_hummer
+from nanorheo.core.box import Box
+from nanorheo.core.state import Species, State
+from nanorheo.md.build import solvent_outside
+from nanorheo.simulation import Simulation
+from nanorheo.srd import SRDIntegrator, theory
+from nanorheo.srd.colloids import Colloids
+from nanorheo.srd.coupled import ColloidSRDIntegrator
+
+
+def one_colloid(rule: str = "no-slip", steps: int = 200_000, L: int = 16, radius: float = 2.0,
+                lam: float = 0.1, every: int = 10, seed: int = 1, virtual: bool = True,
+                t_fit: tuple[float, float] = (10.0, 50.0), threads: int | None = None) -> dict:
+    """D of one density-matched colloid from its MSD (10 blocks), the Yeh–Hummer
+    infinite-box value, and kT/(6 pi eta R) (no-slip) or kT/(4 pi eta R) (slip) with eta from
+    SRD kinetic theory; box L^3 (a0 = 1), M = 5, mean free path ``lam``."""
+    box = Box(L, L, L)
+    c = np.array([[L / 2.0] * 3])
+    x = solvent_outside(box, c, np.array([radius]), 5.0, seed=seed)
+    rg = np.random.default_rng(seed)
+    v = rg.normal(0.0, 1.0, (len(x), 3))
+    v -= v.mean(axis=0)
+    state = State(box, x, v, species=[Species("srd")])
+    mass = 5.0 * 4.0 / 3.0 * math.pi * radius**3
+    col = Colloids(c, np.zeros((1, 3)), np.zeros((1, 3)), radius, mass)
+    sim = Simulation(state, seed=seed, threads=threads)
+    integ = ColloidSRDIntegrator(SRDIntegrator(dt=lam), col, None, md_steps=1, rule=rule,
+                                 virtual=virtual)
+    sim.operations.integrator = integ
+    sim.run(1000, progress=False)  # equilibrate the colloid's velocity
+    frames = []
+    t0 = time.perf_counter()
+    for _ in range(steps // every):
+        sim.run(every, progress=False)
+        frames.append(col.positions.copy())
+    wall = time.perf_counter() - t0
+    d, err = diffusion(np.array(frames), every * lam, t_min=t_fit[0], t_max=t_fit[1], blocks=10)
+    eta = theory.transport(5.0, lam).eta
+    d_se = 1.0 / ((6.0 if rule == "no-slip" else 4.0) * math.pi * eta * radius)
+    d_inf = yeh_hummer(d, 1.0, eta, L)
+    return {"rule": rule, "virtual": virtual, "L": L, "radius": radius, "steps": steps,
+            "seed": seed, "D_pbc": d, "D_pbc_err": err, "D_inf": d_inf,
+            "D_stokes_einstein": d_se, "ratio": d_inf / d_se, "ratio_err": err / d_se,
+            "eta_theory": eta, "bounces": integ.bounces, "pushed": integ.pushed,
+            "wall_s": wall}
