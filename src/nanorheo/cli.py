@@ -56,6 +56,8 @@ def _parser() -> argparse.ArgumentParser:
     bc.add_argument("--threads", type=int, default=None)
     bc.add_argument("--repeats", type=int, default=3)
     bc.add_argument("--no-lammps", action="store_true")
+    bc.add_argument("--no-virtual", action="store_true",
+                    help="no virtual particles in colloid-cut cells (as LAMMPS fix srd)")
     bc.add_argument("--json", action="store_true")
 
     d = sub.add_parser("design", help="map a real suspension onto solver parameters")
@@ -153,7 +155,7 @@ def _cmd_bench(args) -> int:
 
     if args.solver == "srd-colloid":
         res = bench.srd_colloid(args.srd_steps, args.threads, args.repeats,
-                                lammps=not args.no_lammps)
+                                lammps=not args.no_lammps, virtual=not args.no_virtual)
     else:
         res = bench.srd(args.cells, args.density, args.steps, args.lam, args.threads,
                         args.repeats, lammps=not args.no_lammps)

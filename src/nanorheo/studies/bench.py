@@ -116,7 +116,7 @@ COLLOID_LATTICE = 7
 COLLOID_A0 = 0.25
 
 
-def build_srd_colloid(seed: int = 1, md_steps: int = 10):
+def build_srd_colloid(seed: int = 1, md_steps: int = 10, virtual: bool = True):
     """The benchmark system as a Simulation (SRD fluid + ColloidSRDIntegrator)."""
     import math
 
@@ -145,24 +145,25 @@ def build_srd_colloid(seed: int = 1, md_steps: int = 10):
     wca = PairPotential("wca", rcut=2 ** (1 / 6) * 2 * radius + 1e-9, eps=1.0, sigma_add=0.0)
     sim.operations.integrator = ColloidSRDIntegrator(
         SRDIntegrator(dt=0.6 * COLLOID_A0, a0=COLLOID_A0), colloids, wca, md_steps=md_steps,
-        rule="no-slip")
+        rule="no-slip", virtual=virtual)
     return sim
 
 
 def srd_colloid(srd_steps: int = 20, threads: int | None = None, repeats: int = 3,
-                lammps: bool = True) -> dict:
+                lammps: bool = True, virtual: bool = True) -> dict:
     """CPU seconds per colloid per MD step of the coupled SRD–colloid method (the report's
     metric), median of ``repeats``, LAMMPS ``fix srd`` on the same system when installed."""
     require(int(srd_steps) >= 1, "--srd-steps", srd_steps, "must be an integer >= 1")
     require(int(repeats) >= 1, "--repeats", repeats, "must be an integer >= 1")
     threads = set_threads(threads)
-    sim = build_srd_colloid()
+    sim = build_srd_colloid(virtual=virtual)
     integ = sim.operations.integrator
     walls = _timed_runs(sim, 2, srd_steps, repeats)
     wall = statistics.median(walls)
     n_col = len(integ.colloids.radius)
     md_steps = srd_steps * integ.md_steps
     out = {"colloids": n_col, "srd_particles": sim.state.N, "srd_steps": srd_steps,
+           "virtual_particles": virtual,
            "md_steps": md_steps, "wall_s": wall, "threads": threads,
            "cpu_s_per_colloid_step": wall * threads / (n_col * md_steps),
            "all_wall_s": walls, "bounces_per_srd_step": integ.bounces / sim.timestep,
