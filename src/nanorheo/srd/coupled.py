@@ -6,8 +6,8 @@ bounced off it (slip or no-slip) with the exchanged momentum given to the colloi
 Total linear momentum is conserved to rounding. Angular momentum is exchanged exactly at the
 colloid surfaces, but the SRD collision itself (rotation of relative velocities in a cell) does
 not conserve it — a property of standard SRD; an angular-momentum-conserving collision (Noguchi
-& Gompper, PRE 78, 016706 (2008)) is not implemented yet. Collision cells cut by colloids are
-collided with the SRD particles they hold only (no virtual particles yet).
+& Gompper, PRE 78, 016706 (2008)) is not implemented yet. Collision cells cut by colloids get
+virtual particles moving with the colloid (``virtual=True``), whose impulse goes to the colloid.
 """
 
 from __future__ import annotations
@@ -16,10 +16,13 @@ import warnings
 
 import numpy as np
 
+from nanorheo.core import rng
 from nanorheo.core.errors import require
+from nanorheo.md.build import check_no_overlap
 from nanorheo.md.nlist import NeighborList
 from nanorheo.md.potential import PairPotential
 from nanorheo.operation import Integrator
+from nanorheo.srd._colloid_kernels import virtual_cells
 from nanorheo.srd.colloids import RULES, Colloids, bounce_back
 from nanorheo.srd.integrator import SRDIntegrator
 
@@ -62,8 +65,6 @@ class ColloidSRDIntegrator(Integrator):
             if potential is not None else None
 
     def attach(self, sim) -> None:
-        from nanorheo.md.build import check_no_overlap
-
         self.srd.attach(sim)
         box = sim.state.box
         col = self.colloids
@@ -99,9 +100,6 @@ class ColloidSRDIntegrator(Integrator):
     def virtual_sums(self, timestep: int, shift: np.ndarray, grid):
         """Virtual particles of the cells cut by colloids at the start of the step (the SRD
         collision's grid): flat cells (K,) and sums (K, 4) of momentum/m and count."""
-        from nanorheo.core import rng
-        from nanorheo.srd._colloid_kernels import virtual_cells
-
         col, L = self.colloids, self._box.lengths
         a0 = self.srd.a0
         max_cells = int((2 * float(col.radius.max()) / a0 + 3) ** 3)
