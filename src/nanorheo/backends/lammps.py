@@ -578,8 +578,12 @@ def _worker_check() -> int:
     return 0 if ok else 1
 
 
-def _worker_run(args: argparse.Namespace) -> int:
-    """Build and run the benchmark; rank 0 prints one JSON line."""
+def _lammps_worker(args: argparse.Namespace, run) -> tuple[int, int, str | None, dict]:
+    """Open LAMMPS logging into the work folder, ``extras = run(lmp)``, close LAMMPS.
+
+    Returns (rank, number of ranks, the log text on rank 0 (None elsewhere), extras with
+    ``version_int`` added); a work folder the worker made itself is removed afterwards.
+    """
     own_dir = args.workdir is None
     workdir = Path(tempfile.mkdtemp(prefix="nanorheo-lammps-")) if own_dir else Path(args.workdir)
     log = workdir / "log.lammps"
@@ -587,53 +591,63 @@ def _worker_run(args: argparse.Namespace) -> int:
         lmp = _open_lammps(["-log", str(log), "-screen", "none", "-nocite"])
         rank = int(lmp.extract_setting("world_rank"))
         size = int(lmp.extract_setting("world_size"))
-        shift = not args.no_shift
-        cmds = srd_pure_commands(
-            args.cells, args.density, args.steps, args.lam, args.seed, shift, args.warmup
-        )
-        t0 = time.perf_counter()
-        lmp.commands_list(cmds)
-        run_wall = time.perf_counter() - t0
-        natoms = int(lmp.get_natoms())
-        version_int = lmp.version()
+        extras = run(lmp)
+        extras["version_int"] = lmp.version()
         lmp.close()  # closes (and flushes) the log file
         lmp.finalize()
-        if rank != 0:
-            return 0
-        info = _parse_log(log.read_text())
-        w, total = args.warmup, args.warmup + args.steps
-        th = info["thermo"]
-        if w not in th or total not in th:
-            raise RuntimeError(f"thermo rows for steps {w} and {total} missing in LAMMPS log")
-        wall = th[total][0] - th[w][0]
-        result = {
-            "particles": natoms,
-            "steps": args.steps,
-            "wall_s": wall,
-            "particle_steps_per_s": natoms * args.steps / wall if wall > 0 else float("inf"),
-            "ranks": size,
-            "lammps_version": info.get("version", str(version_int)),
-            "cells": args.cells,
-            "density": args.density,
-            "lam": args.lam,
-            "shift": not args.no_shift,
-            "seed": args.seed,
-            "warmup": w,
-            "timer": "LAMMPS Timer::TOTAL wall clock (thermo 'cpu', rank 0), warmup..warmup+steps",
-            "loop_time_s": info.get("loop_time_s"),
-            "run_wall_s": run_wall,
-            "temperature_start": th[w][1],
-            "temperature_end": th[total][1],
-            "initial_rescaled": info.get("initial_rescaled"),
-            "srd_viscosity_estimate": info.get("srd_viscosity_estimate"),
-            "srd_per_cell": info.get("srd_per_cell"),
-            "srd_lambda": info.get("srd_lambda"),
-        }
-        print(json.dumps(result), flush=True)
-        return 0
+        return rank, size, (log.read_text() if rank == 0 else None), extras
     finally:
         if own_dir:
             shutil.rmtree(workdir, ignore_errors=True)
+
+
+def _worker_run(args: argparse.Namespace) -> int:
+    """Build and run the benchmark; rank 0 prints one JSON line."""
+    cmds = srd_pure_commands(
+        args.cells, args.density, args.steps, args.lam, args.seed, not args.no_shift,
+        args.warmup
+    )
+
+    def run(lmp) -> dict:
+        t0 = time.perf_counter()
+        lmp.commands_list(cmds)
+        return {"run_wall": time.perf_counter() - t0, "natoms": int(lmp.get_natoms())}
+
+    rank, size, text, ex = _lammps_worker(args, run)
+    if rank != 0:
+        return 0
+    natoms, run_wall, version_int = ex["natoms"], ex["run_wall"], ex["version_int"]
+    info = _parse_log(text)
+    w, total = args.warmup, args.warmup + args.steps
+    th = info["thermo"]
+    if w not in th or total not in th:
+        raise RuntimeError(f"thermo rows for steps {w} and {total} missing in LAMMPS log")
+    wall = th[total][0] - th[w][0]
+    result = {
+        "particles": natoms,
+        "steps": args.steps,
+        "wall_s": wall,
+        "particle_steps_per_s": natoms * args.steps / wall if wall > 0 else float("inf"),
+        "ranks": size,
+        "lammps_version": info.get("version", str(version_int)),
+        "cells": args.cells,
+        "density": args.density,
+        "lam": args.lam,
+        "shift": not args.no_shift,
+        "seed": args.seed,
+        "warmup": w,
+        "timer": "LAMMPS Timer::TOTAL wall clock (thermo 'cpu', rank 0), warmup..warmup+steps",
+        "loop_time_s": info.get("loop_time_s"),
+        "run_wall_s": run_wall,
+        "temperature_start": th[w][1],
+        "temperature_end": th[total][1],
+        "initial_rescaled": info.get("initial_rescaled"),
+        "srd_viscosity_estimate": info.get("srd_viscosity_estimate"),
+        "srd_per_cell": info.get("srd_per_cell"),
+        "srd_lambda": info.get("srd_lambda"),
+    }
+    print(json.dumps(result), flush=True)
+    return 0
 
 
 _WARN_NUMS = re.compile(r"\b\d+\b")
@@ -675,93 +689,87 @@ def _parse_colloid_log(text: str) -> dict:
 
 def _worker_colloid(args: argparse.Namespace) -> int:
     """Build and run the SRD + colloid benchmark; rank 0 prints one JSON line."""
-    own_dir = args.workdir is None
-    workdir = Path(tempfile.mkdtemp(prefix="nanorheo-lammps-")) if own_dir else Path(args.workdir)
-    log = workdir / "log.lammps"
-    try:
-        lmp = _open_lammps(["-log", str(log), "-screen", "none", "-nocite"])
-        rank = int(lmp.extract_setting("world_rank"))
-        size = int(lmp.extract_setting("world_size"))
-        cmds = srd_colloid_commands(
-            args.srd_steps, args.seed, args.warmup_srd_steps, overlap=args.overlap == "yes"
-        )
+    cmds = srd_colloid_commands(
+        args.srd_steps, args.seed, args.warmup_srd_steps, overlap=args.overlap == "yes"
+    )
+
+    def run(lmp) -> dict:
         t0 = time.perf_counter()
         lmp.commands_list(cmds[:-1])
         t1 = time.perf_counter()
         lmp.command(cmds[-1])  # the single "run"
         t2 = time.perf_counter()
-        nbig = int(round(lmp.extract_variable("nrh_nbig")))
-        nsrd = int(round(lmp.extract_variable("nrh_nsrd")))
-        version_int = lmp.version()
-        lmp.close()  # closes (and flushes) the log file
-        lmp.finalize()
-        if rank != 0:
-            return 0
-        info = _parse_colloid_log(log.read_text())
-        n = COLLOID_NEVERY
-        w, total = args.warmup_srd_steps * n, (args.warmup_srd_steps + args.srd_steps) * n
-        md = total - w
-        th, cols = info["thermo"], info["columns"]
-        if w not in th or total not in th:
-            raise RuntimeError(f"thermo rows for steps {w} and {total} missing in LAMMPS log")
+        return {"t0": t0, "t1": t1, "t2": t2,
+                "nbig": int(round(lmp.extract_variable("nrh_nbig"))),
+                "nsrd": int(round(lmp.extract_variable("nrh_nsrd")))}
 
-        def col(step: int, name: str) -> float:
-            return th[step][cols.index(name)]
-
-        wall = col(total, "cpu") - col(w, "cpu")
-        inside_warnings = sum(c for k, c in info["warnings"].items() if "inside big" in k)
-        result = {
-            "colloids": nbig,
-            "srd_particles": nsrd,
-            "md_steps": md,
-            "srd_steps": args.srd_steps,
-            "wall_s": wall,
-            "cpu_s_per_colloid_step": wall * size / (nbig * md) if nbig and md else None,
-            "ranks": size,
-            "lammps_version": info.get("version", str(version_int)),
-            "seed": args.seed,
-            "warmup_srd_steps": args.warmup_srd_steps,
-            "md_steps_per_srd_step": n,
-            "dt": COLLOID_LAMBDA / n,
-            "dt_srd": COLLOID_LAMBDA,
-            "overlap": args.overlap,
-            "timer": "LAMMPS Timer::TOTAL wall clock (thermo 'cpu', rank 0), MD steps "
-            "10*warmup_srd_steps..10*(warmup_srd_steps+srd_steps) of one run",
-            "md_steps_per_s": md / wall if wall > 0 else float("inf"),
-            "srd_particle_md_steps_per_s": nsrd * md / wall if wall > 0 else float("inf"),
-            "loop_time_s": info.get("loop_time_s"),
-            "setup_wall_s": t1 - t0,
-            "run_wall_s": t2 - t1,
-            # fix srd diagnostics over the timed window (per MD step = mean of the
-            # per-step fix srd counters over MD steps w+1..total)
-            "collision_checks_per_md_step": col(total, "f_nrh_avg[1]"),
-            "srd_colliding_per_md_step": col(total, "f_nrh_avg[2]"),
-            "bounces_per_md_step": col(total, "f_nrh_avg[3]"),
-            "inside_per_md_step": col(total, "f_nrh_avg[4]"),
-            "inside_events": int(round(col(total, "f_nrh_avg[4]") * md)),
-            "rescaled_velocities": int(col(total, "f_srd[5]") - col(w, "f_srd[5]")),
-            "max_bounces_one_step": int(col(total, "f_srd[11]")),
-            "srd_move_reneighbors": int(col(total, "f_srd[12]") - col(w, "f_srd[12]")),
-            "bounce_limit_hits": int(col(total, "f_srd[10]") - col(w, "f_srd[10]")),
-            "search_bins": int(col(total, "f_srd[6]")),
-            "rotation_bins": int(col(total, "f_srd[7]")),
-            "srd_temperature_end": col(total, "f_srd[9]"),
-            "temperature_all_start": col(w, "temp"),
-            "temperature_all_end": col(total, "temp"),
-            "temperature_big_start": col(w, "c_nrh_tbig"),
-            "temperature_big_end": col(total, "c_nrh_tbig"),
-            "initial_rescaled": info.get("initial_rescaled"),
-            "srd_per_cell": info.get("srd_per_cell"),
-            "srd_viscosity_estimate": info.get("srd_viscosity_estimate"),
-            "big_srd_mass_density_ratio": info.get("big_srd_mass_density_ratio"),
-            "inside_warnings_printed": inside_warnings,
-            "warnings": info["warnings"],
-        }
-        print(json.dumps(result), flush=True)
+    rank, size, text, ex = _lammps_worker(args, run)
+    if rank != 0:
         return 0
-    finally:
-        if own_dir:
-            shutil.rmtree(workdir, ignore_errors=True)
+    t0, t1, t2, nbig, nsrd = ex["t0"], ex["t1"], ex["t2"], ex["nbig"], ex["nsrd"]
+    version_int = ex["version_int"]
+    info = _parse_colloid_log(text)
+    n = COLLOID_NEVERY
+    w, total = args.warmup_srd_steps * n, (args.warmup_srd_steps + args.srd_steps) * n
+    md = total - w
+    th, cols = info["thermo"], info["columns"]
+    if w not in th or total not in th:
+        raise RuntimeError(f"thermo rows for steps {w} and {total} missing in LAMMPS log")
+
+    def col(step: int, name: str) -> float:
+        return th[step][cols.index(name)]
+
+    wall = col(total, "cpu") - col(w, "cpu")
+    inside_warnings = sum(c for k, c in info["warnings"].items() if "inside big" in k)
+    result = {
+        "colloids": nbig,
+        "srd_particles": nsrd,
+        "md_steps": md,
+        "srd_steps": args.srd_steps,
+        "wall_s": wall,
+        "cpu_s_per_colloid_step": wall * size / (nbig * md) if nbig and md else None,
+        "ranks": size,
+        "lammps_version": info.get("version", str(version_int)),
+        "seed": args.seed,
+        "warmup_srd_steps": args.warmup_srd_steps,
+        "md_steps_per_srd_step": n,
+        "dt": COLLOID_LAMBDA / n,
+        "dt_srd": COLLOID_LAMBDA,
+        "overlap": args.overlap,
+        "timer": "LAMMPS Timer::TOTAL wall clock (thermo 'cpu', rank 0), MD steps "
+        "10*warmup_srd_steps..10*(warmup_srd_steps+srd_steps) of one run",
+        "md_steps_per_s": md / wall if wall > 0 else float("inf"),
+        "srd_particle_md_steps_per_s": nsrd * md / wall if wall > 0 else float("inf"),
+        "loop_time_s": info.get("loop_time_s"),
+        "setup_wall_s": t1 - t0,
+        "run_wall_s": t2 - t1,
+        # fix srd diagnostics over the timed window (per MD step = mean of the
+        # per-step fix srd counters over MD steps w+1..total)
+        "collision_checks_per_md_step": col(total, "f_nrh_avg[1]"),
+        "srd_colliding_per_md_step": col(total, "f_nrh_avg[2]"),
+        "bounces_per_md_step": col(total, "f_nrh_avg[3]"),
+        "inside_per_md_step": col(total, "f_nrh_avg[4]"),
+        "inside_events": int(round(col(total, "f_nrh_avg[4]") * md)),
+        "rescaled_velocities": int(col(total, "f_srd[5]") - col(w, "f_srd[5]")),
+        "max_bounces_one_step": int(col(total, "f_srd[11]")),
+        "srd_move_reneighbors": int(col(total, "f_srd[12]") - col(w, "f_srd[12]")),
+        "bounce_limit_hits": int(col(total, "f_srd[10]") - col(w, "f_srd[10]")),
+        "search_bins": int(col(total, "f_srd[6]")),
+        "rotation_bins": int(col(total, "f_srd[7]")),
+        "srd_temperature_end": col(total, "f_srd[9]"),
+        "temperature_all_start": col(w, "temp"),
+        "temperature_all_end": col(total, "temp"),
+        "temperature_big_start": col(w, "c_nrh_tbig"),
+        "temperature_big_end": col(total, "c_nrh_tbig"),
+        "initial_rescaled": info.get("initial_rescaled"),
+        "srd_per_cell": info.get("srd_per_cell"),
+        "srd_viscosity_estimate": info.get("srd_viscosity_estimate"),
+        "big_srd_mass_density_ratio": info.get("big_srd_mass_density_ratio"),
+        "inside_warnings_printed": inside_warnings,
+        "warnings": info["warnings"],
+    }
+    print(json.dumps(result), flush=True)
+    return 0
 
 
 def _parser() -> argparse.ArgumentParser:
