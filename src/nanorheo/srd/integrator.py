@@ -9,7 +9,7 @@ import numpy as np
 from nanorheo.core import _kernels as core_kernels
 from nanorheo.core import rng
 from nanorheo.core.cells import CellGrid
-from nanorheo.core.errors import SimulationError, require
+from nanorheo.core.errors import require
 from nanorheo.operation import Integrator
 from nanorheo.srd import _kernels
 from nanorheo.srd.walls import Walls
@@ -277,14 +277,6 @@ class SRDIntegrator(Integrator):
         """Tell the integrator that particle positions were moved outside its kernels (e.g.
         bounced off colloids): the next collision bins the particles afresh."""
         self._binned_for = -1
-
-    def check(self, state, timestep: int) -> None:
-        """Raise SimulationError naming step and particle id if a velocity is not finite."""
-        bad = ~np.isfinite(state.velocities).all(axis=1)
-        if bad.any():
-            i = int(np.flatnonzero(bad)[0])
-            raise SimulationError(f"step {timestep}: non-finite velocity of particle id "
-                                  f"{int(state.ids[i])}")
 
     def state_dict(self) -> dict:
         # everything else (cells, sums) is recomputed from the particle arrays

@@ -120,8 +120,8 @@ def results(job: ShearRun, status: str = "complete") -> dict:
     if job.viscosity is not None and len(job.viscosity.flux) >= 2:
         v = job.viscosity
         eta = v.viscosity()
-        rate = Measured(*_mean_err(v.shear_rate), "1/tau")
-        flux = Measured(*_mean_err(v.flux), "m/(a0 tau^2)")
+        rate = Measured(*block_mean(v.shear_rate), "1/tau")
+        flux = Measured(*block_mean(v.flux), "m/(a0 tau^2)")
         out["measured"].update({
             "viscosity": eta.to_dict(),
             "shear_rate": rate.to_dict(),
@@ -133,13 +133,10 @@ def results(job: ShearRun, status: str = "complete") -> dict:
         if job.swapper is not None:
             out["swaps"] = {"events": job.swapper.events, "missed": job.swapper.missed}
         if isinstance(v, CouetteViscosity):
-            out["measured"]["slip_bottom"] = Measured(*_mean_err(v.slip_bottom), "a0/tau").to_dict()
-            out["measured"]["slip_top"] = Measured(*_mean_err(v.slip_top), "a0/tau").to_dict()
+            for side in ("slip_bottom", "slip_top"):
+                out["measured"][side] = Measured(*block_mean(getattr(v, side)),
+                                                 "a0/tau").to_dict()
     return out
-
-
-def _mean_err(x) -> tuple[float, float]:
-    return block_mean(np.asarray(x))
 
 
 def write_outputs(job: ShearRun, out: Path, res: dict) -> None:
