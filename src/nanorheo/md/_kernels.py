@@ -106,6 +106,20 @@ def neighbor_list(x, L, rcut, ncell):
     return start, neigh
 
 
+@njit(cache=True)
+def max_displacement_sq(x, x0, L):
+    """Largest squared minimum-image displacement [length^2] between two (N, 3) configurations
+    (the Verlet-skin test of a neighbour list, without numpy temporaries)."""
+    m = 0.0
+    for i in range(x.shape[0]):
+        s = 0.0
+        for d in range(3):
+            e = min_image(x[i, d] - x0[i, d], L[d])
+            s += e * e
+        m = max(m, s)
+    return m
+
+
 @njit(cache=True, inline="always")
 def pair_energy(kind, r, ai, aj, p):
     """(U, dU/dr) of one pair at distance r, radii ai, aj, parameters p (see ``KIND_*``)."""

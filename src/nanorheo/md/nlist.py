@@ -29,9 +29,7 @@ class NeighborList:
     def update(self, x: np.ndarray, box: Box, force: bool = False) -> bool:
         """Rebuild if needed; returns whether it was rebuilt."""
         if not force and self._x0 is not None and self._x0.shape == x.shape:
-            d = x - self._x0
-            d -= box.lengths * np.round(d / box.lengths)
-            if (d * d).sum(axis=1).max(initial=0.0) < (0.5 * self.skin) ** 2:
+            if _kernels.max_displacement_sq(x, self._x0, box.lengths) < (0.5 * self.skin) ** 2:
                 return False
         self.start, self.neigh = _kernels.neighbor_list(x, box.lengths, self.rcut + self.skin,
                                                         self.cells(box))

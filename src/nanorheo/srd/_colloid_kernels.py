@@ -184,19 +184,30 @@ def find_hits(x, v, t_last, dt, L, c_end, vc, t_col, radius, cstart, corder, inv
     bounced already this step and moves outwards relative to the colloid is left to
     :func:`push_out`.
     """
+    l0, l1, l2 = L[0], L[1], L[2]
+    r0, r1, r2_ = 1.0 / l0, 1.0 / l1, 1.0 / l2
+    h0, h1, h2 = inv_h[0], inv_h[1], inv_h[2]
+    n0, n1, n2 = ncell[0], ncell[1], ncell[2]
     for k in prange(candidates.shape[0]):
         i = candidates[k]
-        hit_col[k] = -1
-        near[k] = False
+        px, py, pz = x[i, 0], x[i, 1], x[i, 2]
+        cc = ((min(max(int(pz * h2), 0), n2 - 1) * n1 + min(max(int(py * h1), 0), n1 - 1)) * n0
+              + min(max(int(px * h0), 0), n0 - 1))  # as _particle_cell
+        hit = -1
         best = dt + 1.0
-        cc = _particle_cell(x, i, inv_h, ncell)
+        is_near = False
         for q in range(cstart[cc], cstart[cc + 1]):
             j = corder[q]
             a = radius[j]
-            ex, ey, ez = _offset(x, i, c_end[j, 0], c_end[j, 1], c_end[j, 2], L)
+            ex = px - c_end[j, 0]
+            ey = py - c_end[j, 1]
+            ez = pz - c_end[j, 2]
+            ex -= l0 * math.floor(ex * r0 + 0.5)  # min_image, by the reciprocal length
+            ey -= l1 * math.floor(ey * r1 + 0.5)
+            ez -= l2 * math.floor(ez * r2_ + 0.5)
             r2 = ex * ex + ey * ey + ez * ez
-            if r2 < (a + margin) * (a + margin):
-                near[k] = True
+            am = a + margin
+            is_near |= r2 < am * am  # no branch: the usual case is a particle outside
             if r2 >= a * a:
                 continue
             ux = v[i, 0] - vc[j, 0]
@@ -207,8 +218,10 @@ def find_hits(x, v, t_last, dt, L, c_end, vc, t_col, radius, cstart, corder, inv
             t = _entry_time(ex, ey, ez, ux, uy, uz, a, dt, t_last[i])
             if t < best:
                 best = t
-                hit_col[k] = j
-                hit_t[k] = t
+                hit = j
+        hit_col[k] = hit
+        hit_t[k] = best
+        near[k] = is_near
 
 
 @njit(parallel=True, cache=True)
@@ -326,39 +339,37 @@ def push_out(x, img, c_end, radius, L, cstart, corder, inv_h, ncell, candidates)
 def group_events(candidates, hit_col, hit_t, n_colloids):
     """Events (particles with hit_col >= 0) grouped by colloid and sorted by (time, index)
     within each: colloid j's particles are ``ev[ev_start[j]:ev_start[j+1]]``."""
-    # the (sparse) hits, compacted in parallel over fixed chunks, in candidate order
+    # a counting sort of the (sparse) hits by colloid over fixed chunks of the candidates:
+    # per chunk and colloid counts, offsets in (colloid, chunk) order, then each chunk
+    # scatters its hits, so each colloid's events stay in candidate order
     n = hit_col.shape[0]
     nch = _HIT_CHUNKS
     size = (n + nch - 1) // nch
-    per = np.zeros(nch + 1, dtype=np.int64)
+    counts = np.zeros((nch, n_colloids), dtype=np.int64)
     for c in prange(nch):
-        m = 0
         for k in range(c * size, min(n, (c + 1) * size)):
-            if hit_col[k] >= 0:
-                m += 1
-        per[c + 1] = m
-    for c in range(nch):
-        per[c + 1] += per[c]
-    hits = np.empty(per[nch], dtype=np.int64)
-    for c in prange(nch):
-        q = per[c]
-        for k in range(c * size, min(n, (c + 1) * size)):
-            if hit_col[k] >= 0:
-                hits[q] = k
-                q += 1
-    ev_start = np.zeros(n_colloids + 1, dtype=np.int64)
-    for k in hits:
-        ev_start[hit_col[k] + 1] += 1
+            j = hit_col[k]
+            if j >= 0:
+                counts[c, j] += 1
+    ev_start = np.empty(n_colloids + 1, dtype=np.int64)
+    offsets = np.empty((nch, n_colloids), dtype=np.int64)
+    total = 0
     for j in range(n_colloids):
-        ev_start[j + 1] += ev_start[j]
-    ev = np.empty(ev_start[n_colloids], dtype=np.int64)
-    times = np.empty(ev_start[n_colloids])
-    fill = ev_start[:n_colloids].copy()
-    for k in hits:
-        j = hit_col[k]
-        ev[fill[j]] = candidates[k]
-        times[fill[j]] = hit_t[k]
-        fill[j] += 1
+        ev_start[j] = total
+        for c in range(nch):
+            offsets[c, j] = total
+            total += counts[c, j]
+    ev_start[n_colloids] = total
+    ev = np.empty(total, dtype=np.int64)
+    times = np.empty(total)
+    for c in prange(nch):
+        fill = offsets[c]
+        for k in range(c * size, min(n, (c + 1) * size)):
+            j = hit_col[k]
+            if j >= 0:
+                ev[fill[j]] = candidates[k]
+                times[fill[j]] = hit_t[k]
+                fill[j] += 1
     for j in prange(n_colloids):
         # insertion sort by (time, particle index): groups are short
         for a in range(ev_start[j] + 1, ev_start[j + 1]):
@@ -399,37 +410,52 @@ def virtual_cells(c_pos, vc, omega, radius, a0, shift, dims, density, kT_over_m,
         for d in range(3):
             lo[d] = int(math.floor((c_pos[j, d] - a - shift[d]) / a0))
             hi[d] = int(math.floor((c_pos[j, d] + a - shift[d]) / a0))
+        span = max(hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2]) + 1
+        # per axis and cell layer: the squared distances from the centre to the nearest and
+        # farthest face, the cell centre and the sample coordinates, all relative to the centre
+        near_d = np.empty((3, span))
+        far_d = np.empty((3, span))
+        mid_d = np.empty((3, span))
+        pts = np.empty((3, span, samples))
+        for d in range(3):
+            for k in range(lo[d], hi[d] + 1):
+                b0 = k * a0 + shift[d] - c_pos[j, d]
+                b1 = b0 + a0
+                near_d[d, k - lo[d]] = max(b0, -b1, 0.0) ** 2
+                far_d[d, k - lo[d]] = max(b0 * b0, b1 * b1)
+                mid_d[d, k - lo[d]] = (k + 0.5) * a0 + shift[d] - c_pos[j, d]
+                for q in range(samples):
+                    pts[d, k - lo[d], q] = (k + (q + 0.5) * inv) * a0 + shift[d] - c_pos[j, d]
+        aa = a * a
         slot = 0
         for kz in range(lo[2], hi[2] + 1):
+            iz = kz - lo[2]
             for ky in range(lo[1], hi[1] + 1):
+                iy = ky - lo[1]
+                if near_d[1, iy] + near_d[2, iz] >= aa:
+                    continue  # the whole row lies outside (adding the x term cannot help)
                 for kx in range(lo[0], hi[0] + 1):
-                    # the cell box relative to the centre: skip it if it lies outside the
-                    # sphere, take it whole if inside, sample it only if the surface cuts it
-                    near2 = 0.0
-                    far2 = 0.0
-                    for d, k in ((0, kx), (1, ky), (2, kz)):
-                        b0 = k * a0 + shift[d] - c_pos[j, d]
-                        b1 = b0 + a0
-                        near2 += max(b0, -b1, 0.0) ** 2
-                        far2 += max(b0 * b0, b1 * b1)
-                    if near2 >= a * a:
+                    ix = kx - lo[0]
+                    # the cell box: skip it if it lies outside the sphere, take it whole if
+                    # inside, sample it only if the surface cuts it
+                    if near_d[0, ix] + near_d[1, iy] + near_d[2, iz] >= aa:
                         continue
                     n_in = 0
                     sx = 0.0
                     sy = 0.0
                     sz = 0.0
-                    if far2 < a * a:  # inside: every sample point, centroid at the centre
-                        n_in = samples * samples * samples
-                        sx = n_in * ((kx + 0.5) * a0 + shift[0] - c_pos[j, 0])
-                        sy = n_in * ((ky + 0.5) * a0 + shift[1] - c_pos[j, 1])
-                        sz = n_in * ((kz + 0.5) * a0 + shift[2] - c_pos[j, 2])
+                    if far_d[0, ix] + far_d[1, iy] + far_d[2, iz] < aa:
+                        n_in = samples * samples * samples  # inside: centroid at the centre
+                        sx = n_in * mid_d[0, ix]
+                        sy = n_in * mid_d[1, iy]
+                        sz = n_in * mid_d[2, iz]
                     for qz in range(samples if n_in == 0 else 0):
-                        pz = (kz + (qz + 0.5) * inv) * a0 + shift[2] - c_pos[j, 2]
+                        pz = pts[2, iz, qz]
                         for qy in range(samples):
-                            py = (ky + (qy + 0.5) * inv) * a0 + shift[1] - c_pos[j, 1]
+                            py = pts[1, iy, qy]
                             for qx in range(samples):
-                                px = (kx + (qx + 0.5) * inv) * a0 + shift[0] - c_pos[j, 0]
-                                if px * px + py * py + pz * pz < a * a:
+                                px = pts[0, ix, qx]
+                                if px * px + py * py + pz * pz < aa:
                                     n_in += 1
                                     sx += px
                                     sy += py

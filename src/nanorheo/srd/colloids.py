@@ -84,16 +84,34 @@ def _everybody(n: int) -> np.ndarray:
     return _EVERYBODY
 
 
+class BounceWork:
+    """Per-particle work arrays of :func:`bounce_back` (last bounce time, zeroed per step; hit
+    colloid, hit time, near flag), kept between steps by their owner (one per simulation):
+    allocating ~5 MB afresh each step cost more than filling them (page faults)."""
+
+    def __init__(self) -> None:
+        self.n = -1
+
+    def arrays(self, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        if self.n != n:
+            self.n = n
+            self.t_last, self.hit_t = np.zeros(n), np.empty(n)
+            self.hit_col = np.empty(n, dtype=np.int64)
+            self.near = np.empty(n, dtype=np.bool_)
+        self.t_last[:] = 0.0
+        return self.t_last, self.hit_col, self.hit_t, self.near
+
+
 def bounce_back(state, colloids: Colloids, c0: np.ndarray, dt: float, rule: str,
                 kT: float, seed: int, timestep: int, rounds: int = 8,
-                inside: str = "push-out") -> BounceStats:
+                inside: str = "push-out", work: BounceWork | None = None) -> BounceStats:
     """Bounce the SRD particles of ``state`` (just streamed by dt) off the colloids, which moved
     from ``c0`` to their current positions during the step (a straight path at the mean
     velocity); the colloids take the impulses in time order (see
     :func:`nanorheo.srd._colloid_kernels.process_hits`). A particle bounced into another colloid
     is handled in the next round. Particles still inside after that (nearly touching colloids)
     are pushed out radially and counted; ``inside`` = ``"push-out"`` (silently), ``"warn"`` or
-    ``"error"`` (SimulationError naming the step).
+    ``"error"`` (SimulationError naming the step). ``work``: reusable work arrays.
     """
     require(rule in RULES, "colloids.rule", rule, f"must be one of {list(RULES)}")
     require(inside in ("push-out", "warn", "error"), "colloids.inside", inside,
@@ -108,7 +126,7 @@ def bounce_back(state, colloids: Colloids, c0: np.ndarray, dt: float, rule: str,
     v_mean = np.ascontiguousarray((c_end - np.asarray(c0)) / dt)
     vc = v_mean.copy()
     t_col = np.zeros(len(c_end))
-    t_last = np.zeros(state.N)
+    t_last, hit_col_all, hit_t_all, near_all = (work or BounceWork()).arrays(state.N)
     mass = state.species[0].mass
     key = rng.key(seed, timestep, rng.STREAM_COLLOID)
     # one colloid map for the whole step, valid while colloids move less than the margin
@@ -117,8 +135,6 @@ def bounce_back(state, colloids: Colloids, c0: np.ndarray, dt: float, rule: str,
     cstart, corder = K.colloid_map(c_end, colloids.radius, L, ncell, margin)
     everybody = _everybody(state.N)
     candidates = everybody  # first round: everybody
-    hit_all = (np.empty(state.N, dtype=np.int64), np.empty(state.N))
-    near_all = np.empty(state.N, dtype=np.bool_)
     near = everybody  # the particles a colloid can engulf by moving less than the margin
     bounces = 0
     for rnd in range(rounds):
@@ -127,7 +143,7 @@ def bounce_back(state, colloids: Colloids, c0: np.ndarray, dt: float, rule: str,
             cstart, corder = K.colloid_map(c_end, colloids.radius, L, ncell, margin)
             near = everybody  # moved too far for the shell found in the first round
         k = len(candidates)
-        hit_col, hit_t, near_k = hit_all[0][:k], hit_all[1][:k], near_all[:k]
+        hit_col, hit_t, near_k = hit_col_all[:k], hit_t_all[:k], near_all[:k]
         K.find_hits(state.positions, state.velocities, t_last, dt, L, c_end, vc, t_col,
                     colloids.radius, cstart, corder, inv_h, ncell, candidates, hit_col, hit_t,
                     margin, near_k)

@@ -24,7 +24,7 @@ from nanorheo.md.nlist import NeighborList
 from nanorheo.md.potential import PairPotential
 from nanorheo.operation import Integrator
 from nanorheo.srd._colloid_kernels import compact_virtual, take_virtual_impulse, virtual_cells
-from nanorheo.srd.colloids import RULES, Colloids, bounce_back
+from nanorheo.srd.colloids import RULES, BounceWork, Colloids, bounce_back
 from nanorheo.srd.integrator import SRDIntegrator
 
 
@@ -58,6 +58,7 @@ class ColloidSRDIntegrator(Integrator):
         require(int(md_steps) >= 1, "colloids.md_steps", md_steps, "must be an integer >= 1")
         require(rule in RULES, "colloids.rule", rule, f"must be one of {list(RULES)}")
         self.srd, self.colloids, self.potential = srd, colloids, potential
+        self._bounce_work = BounceWork()
         self.md_steps, self.rule, self.inside = int(md_steps), rule, inside
         self.virtual = bool(virtual)
         self.dt = srd.dt
@@ -136,7 +137,7 @@ class ColloidSRDIntegrator(Integrator):
             col.velocities += 0.5 * h * self._forces * inv_m
         self.srd.advance(sim, timestep)
         stats = bounce_back(sim.state, col, c0, self.dt, self.rule, self._kT, self._seed,
-                            timestep, inside=self.inside)
+                            timestep, inside=self.inside, work=self._bounce_work)
         self.bounces += stats.bounces
         self.pushed += stats.pushed
         if stats.bounces or stats.pushed:
