@@ -490,22 +490,27 @@ def virtual_cells(c_pos, vc, omega, radius, a0, shift, dims, density, kT_over_m,
     return cells, sums, lever
 
 
-@njit(cache=True)
+@njit(parallel=True, cache=True)
 def compact_virtual(cells, sums, lever):
     """The used slots of :func:`virtual_cells` in (colloid, slot) order: flat cells (K,),
     sums (K, 4), owning colloid (K,) and lever (K, 3)."""
     nc, ns = cells.shape
-    k = 0
-    for j in range(nc):
+    first = np.zeros(nc + 1, dtype=np.int64)  # colloid j's slots go to first[j]...
+    for j in prange(nc):
+        m = 0
         for q in range(ns):
             if cells[j, q] >= 0:
-                k += 1
-    out_cells = np.empty(k, dtype=np.int64)
-    out_sums = np.empty((k, 4))
-    owner = np.empty(k, dtype=np.int64)
-    out_lever = np.empty((k, 3))
-    k = 0
+                m += 1
+        first[j + 1] = m
     for j in range(nc):
+        first[j + 1] += first[j]
+    k_all = first[nc]
+    out_cells = np.empty(k_all, dtype=np.int64)
+    out_sums = np.empty((k_all, 4))
+    owner = np.empty(k_all, dtype=np.int64)
+    out_lever = np.empty((k_all, 3))
+    for j in prange(nc):
+        k = first[j]
         for q in range(ns):
             if cells[j, q] >= 0:
                 out_cells[k] = cells[j, q]

@@ -729,13 +729,13 @@ def add_cell_sums(partial, touched, cells, sums):
             partial[0, c, q] += sums[k, q]
 
 
-@njit(cache=True)
+@njit(parallel=True, cache=True)
 def virtual_impulse(data, cells, sums, out):
     """Momentum per unit mass the real particles of each listed cell gained in the collision
     whose cell data (u, f R) is ``data``, when the cell also held virtual particles of total
     momentum P_v and number n_v (``sums``): (f R - I)(n_v u - P_v) = P_v - f R P_v - n_v t
     (finished record, :data:`CELL_DATA_COLS`), into ``out`` (K, 3)."""
-    for k in range(cells.shape[0]):
+    for k in prange(cells.shape[0]):
         c = cells[k]
         nv = sums[k, 3]
         r0, r1, r2 = _rotate(data, c, sums[k, 0], sums[k, 1], sums[k, 2])
