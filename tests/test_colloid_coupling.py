@@ -10,7 +10,7 @@ from numba import njit
 from nanorheo import Box, Species, State
 from nanorheo.core import rng
 from nanorheo.srd import _colloid_kernels as K
-from nanorheo.srd.colloids import Colloids, bounce_back
+from nanorheo.srd.colloids import BounceWork, Colloids, bounce_back
 
 
 def _one(x0, v, c, vc=(0, 0, 0), omega=(0, 0, 0), a=1.0, dt=1.5, rule="slip", M=10.0):
@@ -189,6 +189,47 @@ def test_bounce_back_is_thread_count_independent():
     numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
     for a, b in zip(*results, strict=True):
         assert np.array_equal(a, b)
+
+
+def test_group_events_is_a_sort_by_colloid_then_time_then_index():
+    """The parallel counting sort against its naive twin: events grouped by colloid, each
+    group sorted by (entry time, particle index); non-hits (-1) dropped; ties in time kept."""
+    rg = np.random.default_rng(5)
+    n, nc = 20011, 37
+    candidates = rg.permutation(3 * n)[:n].astype(np.int64)  # not in index order
+    hit_col = np.where(rg.random(n) < 0.3, rg.integers(0, nc, n), -1).astype(np.int64)
+    hit_t = np.round(rg.random(n), 2)  # many equal times: the index decides
+    ev_start, ev = K.group_events(candidates, hit_col, hit_t, nc)
+    for j in range(nc):
+        mine = np.flatnonzero(hit_col == j)
+        order = sorted(mine, key=lambda k: (hit_t[k], candidates[k]))
+        np.testing.assert_array_equal(ev[ev_start[j]:ev_start[j + 1]], candidates[order])
+    assert ev_start[-1] == (hit_col >= 0).sum()
+
+
+def test_reused_bounce_work_gives_the_same_bounces():
+    """Work arrays kept between steps give the bounces of fresh arrays: the same step replayed
+    with one BounceWork (last-bounce times reset), then with fewer particles (re-allocated)."""
+    box = Box(12, 12, 12)
+    c0 = np.array([[4.0, 5.0, 6.0], [8.5, 7.0, 5.5]])
+
+    def step(n, work):
+        rg = np.random.default_rng(n)
+        x0 = rg.random((n, 3)) * box.lengths
+        d = x0[:, None] - c0[None]
+        x0 = x0[(np.sqrt((d**2).sum(-1)) > 2.1).all(axis=1)]
+        v = rg.normal(0, 1, (len(x0), 3))
+        st = State(box, x0 + 0.4 * v, v, species=[Species("srd")])
+        col = Colloids(c0 + 0.02, np.full((2, 3), 0.05), np.zeros((2, 3)), 2.0, 70.0)
+        stats = bounce_back(st, col, c0, 0.4, "no-slip", kT=1.0, seed=n, timestep=1, work=work)
+        return stats.bounces, st.positions, st.velocities, col.velocities
+
+    work = BounceWork()
+    for n in (8000, 8000, 6000):
+        fresh, reused = step(n, None), step(n, work)
+        assert fresh[0] == reused[0] > 20
+        for a, b in zip(fresh[1:], reused[1:], strict=True):
+            assert np.array_equal(a, b)
 
 
 def test_colloid_map_lists_every_colloid_reaching_a_cell():

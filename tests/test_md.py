@@ -130,3 +130,17 @@ def test_pair_kinds_reuse_the_scalar_forms():
     p = np.array([39.478, 1.0])
     assert _kernels.pair_energy(_kernels.KIND_COLLOID, 11.0, 5.0, 5.0, p) == \
         pair.colloid_colloid(11.0, 39.478, 1.0, 5.0, 5.0)
+
+
+def test_skin_displacement_kernel_matches_numpy():
+    """The neighbour list's skin test: largest squared minimum-image displacement, as numpy
+    computes it, across the periodic boundary too."""
+    rg = np.random.default_rng(3)
+    L = np.array([7.0, 9.0, 11.0])
+    x0 = rg.random((500, 3)) * L
+    x = (x0 + rg.normal(0, 0.3, x0.shape)) % L  # some cross a face and wrap
+    d = x - x0
+    d -= L * np.round(d / L)
+    expected = (d * d).sum(axis=1).max()
+    assert math.isclose(_kernels.max_displacement_sq(x, x0, L), expected, rel_tol=1e-14)
+    assert expected < 3.0  # the wrapped moves were taken as the short ones
