@@ -83,14 +83,15 @@ def diffusion(rule: str, steps: int = 200_000, threads: int | None = None) -> Ch
                  f"Stokes–Einstein {r['D_stokes_einstein']:.5f} within 10 %", r)
 
 
-def drag(rule: str, steps: int = 60_000, threads: int | None = None) -> Check:
+def drag(rule: str, steps: int = 60_000, threads: int | None = None, radius: float = 2.0,
+         L: int = 16, name: str | None = None) -> Check:
     """Drag on a colloid pulled at 0.05 a0/tau within 10 % of Stokes with Hasimoto's
-    periodic-array correction."""
+    periodic-array correction (R = ``radius`` a0 in an L^3 box)."""
     from nanorheo.studies.drag import pulled_colloid
 
-    r = pulled_colloid(rule, speed=0.05, steps=steps, threads=threads)
+    r = pulled_colloid(rule, speed=0.05, steps=steps, threads=threads, radius=radius, L=L)
     ok = abs(r["ratio"] - 1.0) < 0.10
-    return Check(f"drag-{rule}", bool(ok),
+    return Check(name or f"drag-{rule}", bool(ok),
                  f"F = {r['drag']:.3f} ± {r['drag_err']:.3f}, ratio {r['ratio']:.3f} ± "
                  f"{r['ratio_err']:.3f}", f"periodic Stokes {r['drag_theory']:.3f} within 10 %",
                  r)
@@ -166,6 +167,9 @@ def checks(threads: int | None = None) -> dict[str, Callable[[], list[Check] | C
         "diffusion-slip": lambda: diffusion("slip", threads=threads),
         "drag-no-slip": lambda: drag("no-slip", threads=threads),
         "drag-slip": lambda: drag("slip", threads=threads),
+        # the surface (Enskog) friction acts in series with Stokes' and its share falls as
+        # 1/R: the same R/L at twice the radius (4 min on 2 cores)
+        "drag-no-slip-R4": lambda: drag("no-slip", 40_000, threads, 4.0, 32, "drag-no-slip-R4"),
         "diffusion-phi": lambda: diffusion_phi(threads),
         "viscosity-phi": lambda: viscosity_phi(threads),
     }
