@@ -175,36 +175,25 @@ def _entry_time(dx, dy, dz, ux, uy, uz, a, dt, lo):
 def find_hits(x, v, t_last, dt, L, c_end, vc, t_col, radius, cstart, corder, inv_h, ncell,
               candidates, hit_col, hit_t, margin, near):
     """For every SRD particle ``candidates[k]`` inside a colloid at the end of the step, the
-    colloid it entered first and when: hit_col[k] (-1: none), hit_t[k]; near[k] = True if the
-    particle lies within a + ``margin`` of a colloid centre (inside or in a thin shell: the
-    only particles a colloid moving by less than ``margin`` can engulf).
+    colloid it entered first and when: hit_col[k] (-1: none), hit_t[k] (dt + 1: none);
+    near[k] = True if the particle lies within a + ``margin`` of a colloid centre (inside or in
+    a thin shell: the only particles a colloid moving by less than ``margin`` can engulf).
 
     The particle moved in a straight line since ``t_last[i]`` (its last bounce, 0 at first),
     colloid j in a straight line at vc[j]; both end positions are given. A particle that
     bounced already this step and moves outwards relative to the colloid is left to
     :func:`push_out`.
     """
-    l0, l1, l2 = L[0], L[1], L[2]
-    r0, r1, r2_ = 1.0 / l0, 1.0 / l1, 1.0 / l2
-    h0, h1, h2 = inv_h[0], inv_h[1], inv_h[2]
-    n0, n1, n2 = ncell[0], ncell[1], ncell[2]
     for k in prange(candidates.shape[0]):
         i = candidates[k]
-        px, py, pz = x[i, 0], x[i, 1], x[i, 2]
-        cc = ((min(max(int(pz * h2), 0), n2 - 1) * n1 + min(max(int(py * h1), 0), n1 - 1)) * n0
-              + min(max(int(px * h0), 0), n0 - 1))  # as _particle_cell
+        cc = _particle_cell(x, i, inv_h, ncell)
         hit = -1
         best = dt + 1.0
         is_near = False
         for q in range(cstart[cc], cstart[cc + 1]):
             j = corder[q]
             a = radius[j]
-            ex = px - c_end[j, 0]
-            ey = py - c_end[j, 1]
-            ez = pz - c_end[j, 2]
-            ex -= l0 * math.floor(ex * r0 + 0.5)  # min_image, by the reciprocal length
-            ey -= l1 * math.floor(ey * r1 + 0.5)
-            ez -= l2 * math.floor(ez * r2_ + 0.5)
+            ex, ey, ez = _offset(x, i, c_end[j, 0], c_end[j, 1], c_end[j, 2], L)
             r2 = ex * ex + ey * ey + ez * ez
             am = a + margin
             is_near |= r2 < am * am  # no branch: the usual case is a particle outside
