@@ -102,3 +102,18 @@ def test_design_cli(capsys, tmp_path):
     assert cli.main(["design", "srd", "--radius", "195nm", "--temperature=-3K",
                      "--solvent", "water"]) == 2
     assert "temperature = -3.0: must be > 0 K" in capsys.readouterr().err
+
+
+def test_design_resolution():
+    """Finer cells (R = 4 a0): a0 = R/4, the model colloid still diffuses at the real D, and the
+    resolution warning (surface friction at R < 4 a0) goes away; bad resolutions are refused."""
+    s = parse_suspension(PS)
+    coarse, fine = design(s), design(s, resolution=4.0)
+    assert fine.a0 == pytest.approx(s.radius / 4) and fine.reduced()["colloid_radius"] == 4.0
+    for d in (coarse, fine):  # kT_model / (6 pi eta_model R) = D, whatever a0
+        assert d.kT_model / (6 * math.pi * d.eta_model * s.radius) == pytest.approx(
+            s.stokes_einstein(), rel=1e-10)
+    assert any(w.startswith("R = 2 a0") for w in coarse.warnings)
+    assert not any(w.startswith("R = ") for w in fine.warnings)
+    with pytest.raises(ConfigError, match=r"resolution = 0.5: must be in \[1, 20\]"):
+        design(s, resolution=0.5)

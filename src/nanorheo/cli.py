@@ -91,6 +91,9 @@ def _parser() -> argparse.ArgumentParser:
                     help="mean free path / a0 (report: 0.6)")
     ds.add_argument("--rule", choices=["srd", "random-axis", "lammps"], default="srd")
     ds.add_argument("--slip", action="store_true", help="match slip Stokes-Einstein (4 pi)")
+    ds.add_argument("--resolution", type=float, default=2.0,
+                    help="colloid radius in cells, R/a0 (report: 2; 4 gives the drag within "
+                         "10 %% at 64x the work per physical time)")
     ds.add_argument("--json", action="store_true")
 
     st = sub.add_parser("study", help="studies over a parameter (tables, plots, JSON)")
@@ -327,7 +330,7 @@ def _cmd_design(args) -> int:
     sus = parse_suspension(table)
     d = design(sus, M=args.M, mean_free_path=args.mean_free_path,
                rule="lammps" if args.rule == "lammps" else "random-axis",
-               no_slip=not args.slip, shear_rates=shear_rates)
+               no_slip=not args.slip, shear_rates=shear_rates, resolution=args.resolution)
     if args.json:
         print(json.dumps(d.to_dict(), indent=2))
     else:

@@ -20,7 +20,8 @@ def srd_text(d: SRDDesign) -> str:
         f"Colloid diffusion D = kT/({'6' if d.no_slip else '4'} pi eta R) = "
         f"{d.D_colloid:.4g} m^2/s",
         "",
-        "SRD parameters (report rules: a0 = R/2, lambda = 0.6 a0, matched D and density)",
+        f"SRD parameters (a0 = R/{s.radius / d.a0:.3g}, lambda = {d.mean_free_path:g} a0, "
+        "matched D and density; the report's rules: a0 = R/2, lambda = 0.6 a0)",
         f"  a0 = {d.a0 * 1e9:.4g} nm   M = {d.M:g}   rule = {d.rule}, alpha = {d.alpha:g} deg",
         f"  m_f = {d.m_f:.4g} kg   dt = {d.dt:.4g} s = {d.dt_over_R2_D:.5f} R^2/D "
         f"(report: 0.003125 R^2/D)",

@@ -1,6 +1,7 @@
 """Map a physical suspension onto SRD parameters (the report's procedure, section II.2).
 
-Rules (Padding & Louis, PRE 74, 031402 (2006); the LDRD report): cell size a0 = R/2; M = 3..6
+Rules (Padding & Louis, PRE 74, 031402 (2006); the LDRD report): cell size a0 = R/2 (the
+``resolution`` R/a0 = 2; finer cells give a more accurate drag at (R/a0)^6 the work); M = 3..6
 particles per cell; mean free path lambda = 0.6 a0 (> 0.5 a0); SRD fluid mass density equal to
 the solvent's, m_f = rho a0^3 / M; and the SRD time step chosen so that the colloid diffusion
 coefficient of the model, D = kT_model / (6 pi eta_model R), equals the real one. With
@@ -39,6 +40,10 @@ RULES = {
     "Kn": "Knudsen number lambda/R > 0.1: rarefied flow around the colloid (measured drag "
           "0.72 of Stokes at Kn = 0.3, 0.82 at Kn = 0.05; docs/colloids.md)",
     "hierarchy": "time scales out of order: need t_collision < t_sound < t_nu < t_D",
+    "resolution": "colloid radius < 4 a0: the SRD surface friction, in series with the Stokes "
+                  "friction, lowers the no-slip drag (measured 0.83 of Stokes at R = 2 a0, 0.85 "
+                  "at 3 a0, 0.92 at 4 a0, lambda = 0.1 a0; docs/colloids.md); the work per unit "
+                  "of physical time grows as (R/a0)^6",
 }
 
 
@@ -122,18 +127,21 @@ def time_step(R: float, D: float, M: float, mean_free_path: float = 0.6, alpha: 
 
 def design(s: Suspension, M: float = 5.0, mean_free_path: float = 0.6, alpha: float = 90.0,
            rule: str = "random-axis", no_slip: bool = True, shear_rates=(),
-           box_length: float | None = None) -> SRDDesign:
+           box_length: float | None = None, resolution: float = 2.0) -> SRDDesign:
     """Choose the SRD model of ``s`` by the report's rules; check the dimensionless numbers.
 
     ``shear_rates`` [1/s] are checked for Re, Pe, Ma; ``box_length`` [m] (default 10 R) sets the
-    largest flow speed gamma_dot L / 2 for the Mach number.
+    largest flow speed gamma_dot L / 2 for the Mach number; ``resolution`` = R / a0 (the
+    report's 2).
     """
     require(M > 1, "M", M, "must be > 1 particles per cell")
     require(mean_free_path > 0, "mean_free_path", mean_free_path, "must be > 0 (lambda/a0)")
+    require(1.0 <= resolution <= 20.0, "resolution", resolution,
+            "must be in [1, 20] (colloid radius in cells, R/a0)")
     R = s.radius
-    a0 = R / 2.0
+    a0 = R / resolution
     D = s.stokes_einstein(no_slip)
-    dt = time_step(R, D, M, mean_free_path, alpha, rule, no_slip)
+    dt = time_step(R, D, M, mean_free_path, alpha, rule, no_slip, a0=a0)
     m_f = s.solvent_density * a0**3 / M
     kT_model = m_f * (mean_free_path * a0 / dt) ** 2
     tau = a0 * math.sqrt(m_f / kT_model)  # = dt / mean_free_path
@@ -171,6 +179,8 @@ def design(s: Suspension, M: float = 5.0, mean_free_path: float = 0.6, alpha: fl
         w.append(f"Sc = {tr.Sc:.3g} (model): {RULES['Sc']}")
     if num["Kn"]["model"] > 0.1:
         w.append(f"Kn = {num['Kn']['model']:.3g}: {RULES['Kn']}")
+    if no_slip and resolution < 4.0:
+        w.append(f"R = {resolution:g} a0: {RULES['resolution']}")
     ts = out.timescales
     if not ts["collision"] < ts["sound"] < ts["kinematic"] < ts["diffusion"]:
         w.append(f"{RULES['hierarchy']} (collision {ts['collision']:.3g} s, sound "
