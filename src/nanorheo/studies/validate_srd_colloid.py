@@ -169,7 +169,8 @@ def checks(threads: int | None = None) -> dict[str, Callable[[], list[Check] | C
         "drag-slip": lambda: drag("slip", threads=threads),
         # the surface (Enskog) friction acts in series with Stokes' and its share falls as
         # 1/R: the same R/L at twice the radius (4 min on 2 cores)
-        "drag-no-slip-R4": lambda: drag("no-slip", 40_000, threads, 4.0, 32, "drag-no-slip-R4"),
+        "drag-no-slip-R4": lambda: drag("no-slip", steps=40_000, threads=threads, radius=4.0,
+                                        L=32, name="drag-no-slip-R4"),
         "diffusion-phi": lambda: diffusion_phi(threads),
         "viscosity-phi": lambda: viscosity_phi(threads),
     }
