@@ -293,3 +293,20 @@ def test_virtual_cells_match_sampling_every_cell():
         n_in, centroid = flat[cell]
         assert abs(s[3] - M * n_in / samples**3) <= 1.0  # stochastic rounding
         np.testing.assert_allclose(lev, centroid, atol=1e-12)
+
+
+def test_suspension_run_is_bit_identical_for_threads_and_restart(tmp_path):
+    """A small sheared suspension (virtual particles, WCA colloids, Müller-Plathe on the
+    solvent): 1 and 2 numba threads, and a checkpoint + restart, give the same particles and
+    fluxes bit for bit (the parallel event grouping, virtual cells and impulses included)."""
+    from nanorheo.io import config as cfg
+    from nanorheo.studies.validate_srd import restart_identical, threads_identical
+
+    config = cfg.parse({
+        "system": {"cells": [10, 10, 20]},
+        "colloids": {"volume_fraction": 0.1},
+        "shear": {"method": "muller-plathe", "slabs": 10},
+        "run": {"equilibration_steps": 100, "production_steps": 400, "blocks": 4,
+                "trajectory_every": 0, "checkpoint_every": 0}})
+    assert threads_identical(config).passed
+    assert restart_identical(tmp_path, config).passed
