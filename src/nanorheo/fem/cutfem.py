@@ -62,13 +62,13 @@ import numpy as np
 from nanorheo.core.errors import SimulationError, require
 from nanorheo.fem.mesh import (
     SC_CLOSE_PACKING,
-    _check_mesh_size,
-    _check_order,
-    _identify_periodic,
-    _ngsolve,
+    check_mesh_size,
+    check_order,
+    identify_periodic,
+    load_ngsolve,
     sphere_radius,
 )
-from nanorheo.io.files import _jsonable
+from nanorheo.io.files import jsonable
 
 #: Nitsche penalty gamma_N (times mu / h); K changes by -0.06 % / +0.04 % for 20 / 80 at h 0.1
 GAMMA_NITSCHE = 40.0
@@ -89,7 +89,7 @@ PIN_FACE_DEFORMATION = True
 
 
 def _xfem():
-    _ngsolve()
+    load_ngsolve()
     with contextlib.redirect_stdout(None):   # the add-on prints a banner on first import
         import xfem
         import xfem.lsetcurv
@@ -116,18 +116,18 @@ def fixed_mesh_cell(maxh: float, length: float = 1.0, order: int = 2) -> FixedMe
     """Mesh the periodic cube of edge ``length`` with element size ``maxh`` (same units) once.
     ``order``: Taylor–Hood velocity order and isoparametric order (2: P2/P1, the only one
     validated)."""
-    ng = _ngsolve()
+    ng = load_ngsolve()
     from netgen.occ import Box, OCCGeometry, Pnt
 
     require(length > 0 and math.isfinite(length), "length", length, "must be positive")
     require(maxh > 0 and math.isfinite(maxh), "maxh", maxh, "must be a positive number")
     require(maxh <= length / 4, "maxh", maxh,
             f"must not exceed length / 4 = {length / 4:g} (a sphere would not be resolved)")
-    _check_order(order)
+    check_order(order)
     require(order == 2, "order", order,
             "must be 2 (P2/P1, order-2 isoparametric geometry; order 3 is not validated)")
     shape = Box(Pnt(0, 0, 0), Pnt(length, length, length))
-    _identify_periodic(shape)
+    identify_periodic(shape)
     mesh = ng.Mesh(OCCGeometry(shape).GenerateMesh(maxh=maxh))
     bnd = frozenset(v.nr for el in mesh.Elements(ng.BND) for v in el.vertices)
     return FixedMeshCell(mesh, float(length), float(maxh), order, bnd)
@@ -190,7 +190,7 @@ class CutSphereFlow:
         return float(-(self.cell_force @ s) / (6 * math.pi * self.viscosity * self.radius * s2))
 
     def to_dict(self) -> dict:
-        return _jsonable({**self.__dict__, "cell_force": self.cell_force})
+        return jsonable({**self.__dict__, "cell_force": self.cell_force})
 
 
 def _vec3(value, name: str) -> np.ndarray:
@@ -203,7 +203,7 @@ def _vec3(value, name: str) -> np.ndarray:
 def _check_sphere(cell: FixedMeshCell, center: np.ndarray, radius: float,
                   center_name: str = "center", radius_name: str = "radius") -> None:
     require(radius > 0 and math.isfinite(radius), radius_name, radius, "must be positive")
-    _check_mesh_size(cell.maxh, radius, "sphere radius")
+    check_mesh_size(cell.maxh, radius, "sphere radius")
     L, lo, hi = cell.length, radius + cell.maxh, cell.length - radius - cell.maxh
     require(lo <= hi, radius_name, radius,
             f"must not exceed length / 2 - maxh = {L / 2 - cell.maxh:.6g}: the sphere would "
@@ -279,7 +279,7 @@ class CutSpheresFlow:
         return self.forces - np.outer(self.sphere_volumes, self.pressure_gradient)
 
     def to_dict(self) -> dict:
-        return _jsonable({**self.__dict__, "cell_forces": self.cell_forces})
+        return jsonable({**self.__dict__, "cell_forces": self.cell_forces})
 
 
 def solve_cut_spheres(cell: FixedMeshCell, centers, radii_or_radius, *, viscosity: float = 1.0,
@@ -295,7 +295,7 @@ def solve_cut_spheres(cell: FixedMeshCell, centers, radii_or_radius, *, viscosit
     indicator of |x - c_i| < a_i + maxh on the interface. ``zero_flux`` and ``threads`` as in
     :func:`solve_cut_sphere`.
     """
-    ng = _ngsolve()
+    ng = load_ngsolve()
     xf = _xfem()
     from xfem.lsetcurv import LevelSetMeshAdaptation
 
@@ -604,6 +604,6 @@ if __name__ == "__main__":   # python -m nanorheo.fem.cutfem [maxh]
     import json
     import sys
 
-    _ngsolve().SetNumThreads(1)
+    load_ngsolve().SetNumThreads(1)
     out = settling_run(float(sys.argv[1]) if len(sys.argv) > 1 else 0.1, echo=print)
     print(json.dumps({k: v for k, v in out.items() if k != "history"}, indent=1))

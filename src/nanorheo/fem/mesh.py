@@ -20,7 +20,8 @@ from nanorheo.core.errors import require
 _MSG_LEVEL = 0
 
 
-def _ngsolve():
+def load_ngsolve():
+    """The ngsolve module (imported on first use), with its console output silenced."""
     import ngsolve
 
     ngsolve.ngsglobals.msg_level = _MSG_LEVEL
@@ -82,7 +83,7 @@ class Domain:
 
     @property
     def fluid_volume(self) -> float:
-        ng = _ngsolve()
+        ng = load_ngsolve()
         return float(ng.Integrate(ng.CF(1.0) * ng.dx, self.mesh))
 
     @property
@@ -94,14 +95,14 @@ class Domain:
         Netgen refines the mesh in place: the returned Domain replaces this one, whose mesh
         (and any solution on it) must not be used afterwards."""
         self.mesh.ngmesh.Refine()
-        mesh = _ngsolve().Mesh(self.mesh.ngmesh)
+        mesh = load_ngsolve().Mesh(self.mesh.ngmesh)
         mesh.Curve(self.order)
         return Domain(mesh, self.walls, self.periodic, self.cell_volume, self.spheres, self.maxh,
                       self.order, self.refinements + 1, self.description, dict(self.extra),
                       dict(self.slip), self.copies, self.outflow)
 
 
-def _identify_periodic(shape) -> None:
+def identify_periodic(shape) -> None:
     from netgen.occ import IdentificationType, X, Y, Z
 
     for axis, name in ((X, "x"), (Y, "y"), (Z, "z")):
@@ -109,13 +110,13 @@ def _identify_periodic(shape) -> None:
                                        IdentificationType.PERIODIC)
 
 
-def _check_mesh_size(maxh: float, smallest: float, what: str) -> None:
+def check_mesh_size(maxh: float, smallest: float, what: str) -> None:
     require(maxh > 0 and math.isfinite(maxh), "maxh", maxh, "must be a positive number")
     require(maxh <= smallest, "maxh", maxh,
             f"must not exceed the {what} ({smallest:.4g}): the surface would not be resolved")
 
 
-def _check_order(order: int) -> None:
+def check_order(order: int) -> None:
     require(order in (2, 3), "order", order, "must be 2 (Taylor–Hood P2/P1) or 3 (P3/P2)")
 
 
@@ -128,17 +129,17 @@ def periodic_spheres(centers, radius: float, length: float = 1.0, *, maxh: float
     mesh alike) and must not overlap or touch any other sphere or periodic image (surface gap
     at least ``min_gap`` x radius). Boundaries are named ``sphere0``, ``sphere1``, ...
     """
-    ng = _ngsolve()
+    ng = load_ngsolve()
     from netgen.occ import Box, OCCGeometry, Pnt
 
     require(length > 0 and math.isfinite(length), "length", length, "must be positive")
-    _check_order(order)
+    check_order(order)
     centers = _check_sphere_placement(centers, radius, (length,) * 3, (True,) * 3, min_gap,
                                       "cell")
-    _check_mesh_size(maxh, radius, "sphere radius")
+    check_mesh_size(maxh, radius, "sphere radius")
     shape, spheres = _subtract_spheres(Box(Pnt(0, 0, 0), Pnt(length, length, length)), centers,
                                        radius)
-    _identify_periodic(shape)
+    identify_periodic(shape)
     mesh = ng.Mesh(OCCGeometry(shape).GenerateMesh(maxh=maxh))
     for _ in range(refinements):
         mesh.ngmesh.Refine()
@@ -235,18 +236,18 @@ def symmetric_cubic_cell(volume_fraction: float, *, maxh: float, length: float =
     and z = 0, L/2 (``z_planes``) are mirror planes (normal velocity zero); on x = 0, L/2
     (``x_planes``) Stokes flow is symmetric under the mirror x -> -x combined with flow
     reversal, so u_y = u_z = 0 and p = 0 there (free normal traction). 8 copies."""
-    ng = _ngsolve()
+    ng = load_ngsolve()
     from netgen.occ import Box, OCCGeometry, Pnt, Sphere, X, Y, Z
 
     require(0 < volume_fraction < SC_CLOSE_PACKING, "volume_fraction", volume_fraction,
             f"must lie in (0, {SC_CLOSE_PACKING:.4f}) (pi/6: touching spheres)")
     require(length > 0 and math.isfinite(length), "length", length, "must be positive")
-    _check_order(order)
+    check_order(order)
     a = sphere_radius(volume_fraction, 1, length)
     half = 0.5 * length
     require(half - a >= 1e-3 * a, "volume_fraction", volume_fraction,
             f"spheres nearly touch; must be below {SC_CLOSE_PACKING:.4f}")
-    _check_mesh_size(maxh, a, "sphere radius")
+    check_mesh_size(maxh, a, "sphere radius")
     box = Box(Pnt(0, 0, 0), Pnt(half, half, half))
     for axis, name in ((X, "x_planes"), (Y, "y_planes"), (Z, "z_planes")):
         box.faces.Min(axis).name = name
@@ -271,13 +272,13 @@ def channel(length: float = 1.0, width: float = 1.0, height: float = 1.0, *, max
     Optionally spheres ``sphere0``, ``sphere1``, ... of ``radius`` at ``centers`` (inside the
     box, clear of each other, the walls and the periodic faces by ``min_gap`` x radius; mesh
     size ``sphere_maxh`` on their surfaces)."""
-    ng = _ngsolve()
+    ng = load_ngsolve()
     from netgen.occ import Box, IdentificationType, OCCGeometry, Pnt, X, Y, Z
 
     for name, value in (("length", length), ("width", width), ("height", height)):
         require(value > 0 and math.isfinite(value), name, value, "must be positive")
-    _check_order(order)
-    _check_mesh_size(maxh, height, "channel height")
+    check_order(order)
+    check_mesh_size(maxh, height, "channel height")
     shape = Box(Pnt(0, 0, 0), Pnt(length, width, height))
     shape.faces.Min(Z).name = "bottom"
     shape.faces.Max(Z).name = "top"
@@ -285,7 +286,7 @@ def channel(length: float = 1.0, width: float = 1.0, height: float = 1.0, *, max
     if len(centers):
         centers = _check_sphere_placement(centers, radius, (length, width, height),
                                           (True, True, False), min_gap, "channel")
-        _check_mesh_size(sphere_maxh or maxh, radius, "sphere radius")
+        check_mesh_size(sphere_maxh or maxh, radius, "sphere radius")
         shape, spheres = _subtract_spheres(shape, centers, radius, sphere_maxh)
     for axis, name in ((X, "x"), (Y, "y")):
         shape.faces.Min(axis).Identify(shape.faces.Max(axis), f"periodic_{name}",
@@ -303,14 +304,14 @@ def spherical_shell(inner_radius: float, outer_radius: float, *, maxh: float,
                     order: int = 2, inner_maxh: float | None = None) -> Domain:
     """Fluid between a sphere ``sphere0`` (radius ``inner_radius``) and a concentric fixed
     spherical wall ``outer`` (for the rotating-sphere torque check)."""
-    ng = _ngsolve()
+    ng = load_ngsolve()
     from netgen.occ import OCCGeometry, Pnt, Sphere
 
     require(inner_radius > 0, "inner_radius", inner_radius, "must be positive")
     require(outer_radius > 1.05 * inner_radius, "outer_radius", outer_radius,
             f"must exceed 1.05 x inner_radius = {1.05 * inner_radius:g}")
-    _check_order(order)
-    _check_mesh_size(inner_maxh or maxh, inner_radius, "inner radius")
+    check_order(order)
+    check_mesh_size(inner_maxh or maxh, inner_radius, "inner radius")
     outer = Sphere(Pnt(0, 0, 0), outer_radius)
     outer.faces.name = "outer"
     ball = Sphere(Pnt(0, 0, 0), inner_radius)
@@ -342,7 +343,7 @@ def sphere_in_uniform_flow(radius: float = 0.5, *, upstream: float = 32.0,
     the sphere, ``wake_maxh`` in a box around the axis from x = -3 radius to ``wake_length``
     behind the centre, and grows towards ``maxh`` far away.
     """
-    ng = _ngsolve()
+    ng = load_ngsolve()
     from netgen.occ import Box, Glue, OCCGeometry, Pnt, Sphere, X, Y, Z
 
     require(radius > 0 and math.isfinite(radius), "radius", radius, "must be positive")
@@ -353,8 +354,8 @@ def sphere_in_uniform_flow(radius: float = 0.5, *, upstream: float = 32.0,
     require(wake_length > radius and wake_length + 2 * radius < downstream, "wake_length",
             wake_length, f"must lie in ({radius:g}, {downstream - 2 * radius:g})")
     require(0 < grading <= 1, "grading", grading, "must lie in (0, 1]")
-    _check_order(order)
-    _check_mesh_size(sphere_maxh, radius, "sphere radius")
+    check_order(order)
+    check_mesh_size(sphere_maxh, radius, "sphere radius")
     for name, value in (("wake_maxh", wake_maxh), ("maxh", maxh)):
         require(value >= sphere_maxh and math.isfinite(value), name, value,
                 f"must be >= sphere_maxh = {sphere_maxh:g}")

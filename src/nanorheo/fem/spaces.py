@@ -29,9 +29,9 @@ def dx():
 
 
 def ngsolve():
-    from nanorheo.fem.mesh import _ngsolve
+    from nanorheo.fem.mesh import load_ngsolve
 
-    return _ngsolve()
+    return load_ngsolve()
 
 
 @contextlib.contextmanager

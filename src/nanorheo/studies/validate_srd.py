@@ -40,9 +40,9 @@ class Check:
 
     def to_dict(self) -> dict:
         """Plain JSON-ready dict (numpy scalars and arrays converted)."""
-        from nanorheo.io.files import _jsonable
+        from nanorheo.io.files import jsonable
 
-        return _jsonable(asdict(self))
+        return jsonable(asdict(self))
 
     def line(self) -> str:
         return (f"{'PASS' if self.passed else 'FAIL'}  {self.name:24s} measured {self.measured}"
