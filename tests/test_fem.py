@@ -11,7 +11,14 @@ import pytest
 
 from nanorheo.core.errors import ConfigError
 from nanorheo.fem import reference as ref
-from nanorheo.fem.mesh import channel, periodic_spheres, simple_cubic_cell, spherical_shell
+from nanorheo.fem.mesh import (
+    channel,
+    periodic_spheres,
+    simple_cubic_cell,
+    spherical_shell,
+    symmetric_cubic_cell,
+)
+from nanorheo.fem.navier_stokes import solve_navier_stokes
 from nanorheo.fem.projection import ProjectionSolver
 from nanorheo.fem.spaces import ngsolve
 from nanorheo.fem.stokes import solve_stokes
@@ -167,3 +174,103 @@ def test_fem_threads_give_the_same_flow(cell_0125, coupled_0125):
     diff = ng.GridFunction(one.velocity.space)
     diff.vec.data = one.velocity.vec - coupled_0125.velocity.vec
     assert diff.vec.Norm() < 1e-8 * coupled_0125.velocity.vec.Norm()
+
+
+# --- MINI element (P1 + quartic cell bubble / P1) ---------------------------------------
+
+@pytest.fixture(scope="module")
+def mini_cell():
+    return simple_cubic_cell(0.125, maxh=0.15, element="mini")
+
+
+def test_mini_spaces_have_one_bubble_per_cell_and_a_matching_scalar_space(mini_cell):
+    from nanorheo.fem.spaces import flow_spaces
+
+    ng = ngsolve()
+    mesh = mini_cell.mesh
+    V, Q, S = flow_spaces(mini_cell)
+    p1 = ng.H1(mesh, order=1).ndof
+    assert Q.ndof == p1
+    assert S.ndof == p1 + mesh.ne  # one quartic bubble per tetrahedron
+    assert V.ndof == 3 * S.ndof
+    # the componentwise preconditioner needs component i of V at offset i * S.ndof
+    for el in list(mesh.Elements(ng.VOL))[:20]:
+        s_dofs, v_dofs = S.GetDofNrs(el), V.GetDofNrs(el)
+        n = len(s_dofs)
+        assert n == 5  # 4 vertices + 1 bubble
+        for i in range(3):
+            assert [d - i * S.ndof for d in v_dofs[i * n:(i + 1) * n]] == list(s_dofs)
+
+
+@pytest.fixture(scope="module")
+def mini_flow(mini_cell):
+    return solve_stokes(mini_cell, threads=1)
+
+
+def test_mini_stokes_solves_and_balances_the_body_force(mini_cell, mini_flow):
+    flow = mini_flow
+    assert flow.info["element"] == "mini"
+    assert flow.info["iterations"] < 250  # measured 132 (Cholesky-preconditioned MinRes)
+    assert flow.forces()[0].force[0] == pytest.approx(mini_cell.fluid_volume, rel=1e-9)
+    assert flow.divergence_l2() < 0.05
+    # P1 velocities are too stiff on coarse meshes: K far above Taylor–Hood's (measured
+    # +30.3 % here against +0.9 % for Taylor–Hood at maxh 0.1)
+    K = drag_array.drag_coefficient(flow)
+    assert 1.15 < K / ref.ZICK_HOMSY_SC[0.125] < 1.35
+    amg = solve_stokes(mini_cell, velocity_solver="amg", threads=1)
+    assert drag_array.drag_coefficient(amg) == pytest.approx(K, rel=1e-7)
+
+
+def test_mini_projection_steady_state_is_the_coupled_solution(mini_cell, mini_flow):
+    """Guards the bubble's quadrature: NGSolve takes the MINI element's order from its
+    vertices, and with the default integration order the projection's combined
+    mass-plus-viscous matrix and the coupled solver's viscous matrix were integrated
+    differently: steady states 4 % apart (spaces.MINI_BONUS_INTORDER; measured 2e-7 now)."""
+    flow = ProjectionSolver(mini_cell, dt=0.2, body_force=(1, 0, 0), convection=False,
+                            threads=1).run_to_steady(tol=1e-8)
+    assert drag_array.drag_coefficient(flow) == pytest.approx(
+        drag_array.drag_coefficient(mini_flow), rel=1e-5)
+
+
+def test_mini_drag_converges_to_zick_homsy_at_second_order():
+    """Octant (direct solve), c = 0.125: K approaches Zick & Homsy from above, the error
+    falling about threefold per halving of h on these coarse meshes (measured +28.3 %,
+    +9.8 %, +2.9 % at h = 0.1, 0.05, 0.025; docs/fem.md)."""
+    domain = symmetric_cubic_cell(0.125, maxh=0.1, element="mini")
+    errors = []
+    for k in range(2):
+        if k:
+            domain = domain.refined()
+        flow = solve_navier_stokes(domain, viscosity=1.0, density=0.0,
+                                   body_force=(1.0, 0.0, 0.0), threads=1)
+        errors.append(drag_array.drag_coefficient(flow) / ref.ZICK_HOMSY_SC[0.125] - 1)
+    assert errors[0] > errors[1] > 0
+    assert 2.5 < errors[0] / errors[1] < 5.0
+    assert errors[1] < 0.12
+
+
+@pytest.mark.parametrize("build, message", [
+    (lambda: simple_cubic_cell(0.125, maxh=0.1, element="p1p1"),
+     "element = 'p1p1': must be one of taylor-hood, mini"),
+    (lambda: simple_cubic_cell(0.125, maxh=0.1, element="mini", order=3),
+     "order = 3: must be 1 (straight) or 2 (curved) geometry for the MINI element"),
+    (lambda: drag_array.convergence(0.27, levels=3, element="Mini"),
+     "element = 'Mini': must be one of taylor-hood, mini"),
+])
+def test_bad_element_is_rejected_in_one_line(build, message):
+    with pytest.raises(ConfigError) as err:
+        build()
+    assert str(err.value) == message
+
+
+def test_cli_drag_array_convergence_with_mini(tmp_path, capsys):
+    from nanorheo.cli import main
+
+    assert main(["study", "drag-array", "--c", "0.125", "--maxh", "0.15",
+                 "--convergence-levels", "3", "--convergence-cell", "octant",
+                 "--element", "mini", "--threads", "1", "--out", str(tmp_path)]) == 0
+    assert "observed order" in capsys.readouterr().out
+    data = json.loads((tmp_path / "drag_convergence.json").read_text())
+    assert data["element"] == "mini" and data["cell"] == "octant"
+    assert 1.7 < data["order"] < 2.5  # measured 1.99 (h = 0.4, 0.2, 0.1)
+    assert json.loads((tmp_path / "drag_array.json").read_text())["element"] == "mini"

@@ -59,3 +59,34 @@ def test_initial_slope_fits_recover_a_known_curve():
     assert fit["quadratic"] == pytest.approx(0.9, abs=1e-8)
     # the line over phi <= 0.2 absorbs part of the curvature
     assert -1.83 < fit["linear_slope_phi_le_0.2"] < -1.6
+
+
+def test_free_intercept_slope_recovers_d0_and_slope():
+    phi = np.array([0.05, 0.1, 0.15, 0.2, 0.3])
+    d = 0.0113 * (1 - 2.1 * phi + 1.2 * phi**2)
+    fit = suspension._free_intercept_slope(phi, d, np.full(phi.size, 1e-4))
+    assert fit["free_intercept_slope"] == pytest.approx(-2.1, abs=1e-9)
+    assert fit["free_intercept_D0"] == pytest.approx(0.0113, rel=1e-9)
+    assert 0 < fit["free_intercept_slope_err"] < 1.0
+    # three points: a line; two: no fit
+    line = suspension._free_intercept_slope(phi[:3], 0.01 * (1 - 2 * phi[:3]), np.full(3, 1e-4))
+    assert line["free_intercept_slope"] == pytest.approx(-2.0, abs=1e-9)
+    assert np.isnan(suspension._free_intercept_slope(phi[:2], d[:2], d[:2])["free_intercept_slope"])
+
+
+def test_diffusion_refit_reproduces_the_run_and_fits_other_windows(tmp_path):
+    small = {**TINY, "system": {"cells": [10, 10, 10]}, "shear": {"method": "none"}}
+    run = suspension.diffusion_vs_phi([0.1, 0.2, 0.3], small, steps=1200, steps_dilute=1200,
+                                      out=tmp_path, t_fit=(1.0, 3.0), blocks=4,
+                                      equilibrate=100)
+    same = suspension.refit_diffusion(tmp_path, (1.0, 3.0), blocks=4, base=small)
+    assert [r["D"] for r in same["points"]] == [r["D"] for r in run["points"]]
+    assert same["D0"] == run["D0"] and same["initial_slope"] == run["initial_slope"]
+    assert same["free_intercept_slope"] == run["free_intercept_slope"]
+    other = suspension.refit_diffusion(tmp_path, (0.5, 2.0), blocks=4, base=small)
+    assert other["D0"] != run["D0"]
+    assert (tmp_path / "window_0.5-2" / "diffusion_phi.json").exists()
+    with pytest.raises(Exception, match=r"window = \(3.0, 1.0\): must be two times"):
+        suspension.refit_diffusion(tmp_path, (3.0, 1.0), base=small)
+    with pytest.raises(Exception, match="must hold diffusion_phi.json"):
+        suspension.refit_diffusion(tmp_path / "nowhere", (1.0, 3.0), base=small)

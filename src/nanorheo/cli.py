@@ -112,6 +112,16 @@ def _parser() -> argparse.ArgumentParser:
                         help="production steps per volume fraction")
         sp.add_argument("--out", default=None, help=f"output directory (default: runs/{name})")
         sp.add_argument("--threads", type=int, default=None)
+        if name == "diffusion-phi":
+            sp.add_argument("--window", default="10,50",
+                            help="MSD fit window t_min,t_max [tau] (default 10,50: short "
+                                 "time; several R^2/D0, e.g. 400,1200: long time)")
+            sp.add_argument("--blocks", type=int, default=10, help="MSD blocks per run")
+            sp.add_argument("--steps-dilute", dest="steps_dilute", type=int, default=None,
+                            help="steps of the one-colloid D0 run (default 4 x --steps)")
+            sp.add_argument("--refit", default=None, metavar="DIR",
+                            help="no new run: fit the trajectories saved in DIR by an earlier "
+                                 "run over --window (written to DIR/window_<t_min>-<t_max>)")
 
     da = stsub.add_parser("drag-array", help="FEM drag K on a simple cubic array versus c "
                                              "(Zick & Homsy), and its mesh convergence")
@@ -125,6 +135,8 @@ def _parser() -> argparse.ArgumentParser:
     da.add_argument("--convergence-cell", dest="conv_cell", choices=["periodic", "octant"],
                     default="periodic",
                     help="refinement study on the whole cell or its symmetry-plane octant")
+    da.add_argument("--element", choices=["taylor-hood", "mini"], default="taylor-hood",
+                    help="velocity/pressure pair: Taylor-Hood P2/P1 or MINI P1+bubble/P1")
     da.add_argument("--out", default=None, help="output directory (default: runs/drag-array)")
     da.add_argument("--threads", type=int, default=None)
     sd = stsub.add_parser("sphere-drag", help="FEM drag on an isolated sphere, Re = 1 ... 100 "
@@ -408,11 +420,12 @@ def _study_fem(args) -> int:
         raise NanorheoError(f"--c = {args.c!r}: must be comma-separated numbers") from None
     out = Path(args.out) if args.out else Path("runs") / "drag-array"
     res = drag_array.drag_vs_volume_fraction(fractions, maxh=args.maxh, method=args.method,
-                                             out=out, threads=args.threads, echo=print)
+                                             out=out, threads=args.threads, echo=print,
+                                             element=args.element)
     print(f"max |K/K_ref - 1| = {res['max_relative_error']:.2%}")
     if args.levels:
         conv = drag_array.convergence(levels=args.levels, threads=args.threads, out=out,
-                                      cell=args.conv_cell, echo=print)
+                                      cell=args.conv_cell, echo=print, element=args.element)
         print(f"observed order {conv['order']:.2f} (successive "
               f"{', '.join(f'{o:.2f}' for o in conv['observed_orders'])}), K extrapolated "
               f"{conv['K_extrapolated']:.5f}")
@@ -453,11 +466,28 @@ def _cmd_study(args) -> int:
               + (" (at the edge of the fitted range: no Krieger–Dougherty form fits)"
                  if f["at_grid_edge"] else ""))
     else:
-        res = suspension.diffusion_vs_phi(phis, base, args.steps, out=out, threads=args.threads)
-        print(f"D0 = {res['D0']:.5g} ± {res['D0_err']:.2g} (one colloid, same box)")
+        try:
+            window = tuple(float(t) for t in args.window.split(","))
+        except ValueError:
+            raise NanorheoError(f"--window = {args.window!r}: must be t_min,t_max [tau]") from None
+        require(len(window) == 2 and 0 <= window[0] < window[1], "--window", args.window,
+                "must be t_min,t_max with 0 <= t_min < t_max [tau]")
+        require(args.blocks >= 2, "--blocks", args.blocks, "must be >= 2")
+        if args.refit:
+            out = Path(args.out) if args.out else (
+                Path(args.refit) / f"window_{window[0]:g}-{window[1]:g}")
+            res = suspension.refit_diffusion(args.refit, window, args.blocks, base, out)
+        else:
+            res = suspension.diffusion_vs_phi(phis, base, args.steps, args.steps_dilute,
+                                              out=out, threads=args.threads, t_fit=window,
+                                              blocks=args.blocks)
+        print(f"D0 = {res['D0']:.5g} ± {res['D0_err']:.2g} (one colloid, same box; MSD over "
+              f"{window[0]:g}-{window[1]:g} tau)")
         for r in res["points"]:
             print(f"phi {r['phi']:.4f}  D/D0 = {r['D_over_D0']:.4f} ± {r['D_over_D0_err']:.4f}")
-        print(f"initial slope {res['initial_slope']:.2f} ± {res['initial_slope_err']:.2f} "
+        print(f"initial slope {res['initial_slope']:.2f} ± {res['initial_slope_err']:.2f}; "
+              f"with D0 fitted: {res['free_intercept_slope']:.2f} ± "
+              f"{res['free_intercept_slope_err']:.2f} "
               f"(short time {res['slope_short_time']}, long time {res['slope_long_time']})")
     print(f"tables, plots and JSON in {out}/", file=sys.stderr)
     return 0

@@ -33,7 +33,8 @@ class SphereForce:
 def rigid_test_functions(space, domain, sphere):
     """Six vectors of ``space``: e_i and e_i x (x - x_c) on the surface dofs of ``sphere``,
     zero elsewhere (exact on curved P2 surfaces: both fields are polynomials of degree <= 1
-    in x)."""
+    in x; with the MINI element the surface dofs are the P1 vertex values, and the cell
+    bubbles vanish on every face)."""
     ng = ngsolve()
     gf = ng.GridFunction(space)
     where = domain.mesh.Boundaries(sphere.name)
@@ -43,7 +44,7 @@ def rigid_test_functions(space, domain, sphere):
         e = ng.CF(tuple(1.0 if j == i else 0.0 for j in range(3)))
         for field in (e, ng.Cross(e, r)):
             gf.vec[:] = 0.0
-            interpolate(gf, field, domain, domain.order, vector=True, definedon=where)
+            interpolate(gf, field, domain, "velocity", definedon=where)
             out.append(gf.vec.CreateVector())
             out[-1].data = gf.vec
     return out[0::2], out[1::2]

@@ -15,6 +15,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from nanorheo.core.errors import require
+from nanorheo.fem.spaces import check_element
 
 #: quiet Netgen/NGSolve unless the user asks (ngsolve.ngsglobals.msg_level)
 _MSG_LEVEL = 0
@@ -54,7 +55,10 @@ class Domain:
     the normal component; planes of the reversed-mirror symmetry of Stokes flow: the tangential
     ones); ``outflow`` names the boundaries where the normal traction is free, which fixes the
     pressure's constant; ``copies`` is how many mirror images make the physical domain (forces
-    on a sphere cut by symmetry planes are ``copies`` times the computed ones).
+    on a sphere cut by symmetry planes are ``copies`` times the computed ones). ``element``
+    is the velocity/pressure pair the solvers use (:data:`nanorheo.fem.spaces.ELEMENTS`):
+    "taylor-hood" (velocity order ``order``, pressure ``order`` - 1) or "mini" (P1 + cell
+    bubble / P1); ``order`` is also the order to which the mesh is curved.
     """
 
     mesh: object
@@ -70,6 +74,10 @@ class Domain:
     slip: dict = field(default_factory=dict)
     copies: int = 1
     outflow: tuple[str, ...] = ()
+    element: str = "taylor-hood"
+
+    def __post_init__(self) -> None:
+        check_element(self.element)
 
     @property
     def h(self) -> float:
@@ -99,7 +107,7 @@ class Domain:
         mesh.Curve(self.order)
         return Domain(mesh, self.walls, self.periodic, self.cell_volume, self.spheres, self.maxh,
                       self.order, self.refinements + 1, self.description, dict(self.extra),
-                      dict(self.slip), self.copies, self.outflow)
+                      dict(self.slip), self.copies, self.outflow, self.element)
 
 
 def identify_periodic(shape) -> None:
@@ -120,20 +128,42 @@ def check_order(order: int) -> None:
     require(order in (2, 3), "order", order, "must be 2 (Taylor–Hood P2/P1) or 3 (P3/P2)")
 
 
+#: geometry order of MINI meshes unless asked otherwise: sphere surfaces curved to second
+#: order, so the geometry error (O(h^3) in the drag) stays below the element's O(h^2) and
+#: the observed order is the element's own (docs/fem.md, "MINI element")
+MINI_GEOMETRY_ORDER = 2
+
+
+def element_order(element: str, order: int | None) -> int:
+    """The checked mesh (and Taylor–Hood velocity) order for ``element``: ``order`` or its
+    default (Taylor–Hood 2; MINI :data:`MINI_GEOMETRY_ORDER`). MINI takes 1 (straight
+    elements: a polyhedral sphere) or 2 (curved surfaces)."""
+    check_element(element)
+    if element == "taylor-hood":
+        order = 2 if order is None else order
+        check_order(order)
+    else:
+        order = MINI_GEOMETRY_ORDER if order is None else order
+        require(order in (1, 2), "order", order,
+                "must be 1 (straight) or 2 (curved) geometry for the MINI element")
+    return order
+
+
 def periodic_spheres(centers, radius: float, length: float = 1.0, *, maxh: float,
-                     order: int = 2, refinements: int = 0,
-                     min_gap: float = 1e-3) -> Domain:
+                     order: int | None = None, refinements: int = 0,
+                     min_gap: float = 1e-3, element: str = "taylor-hood") -> Domain:
     """Cubic periodic cell of edge ``length`` with no-slip spheres of ``radius`` at ``centers``.
 
     Spheres must lie inside the cell (they may not cross its faces: identified faces must
     mesh alike) and must not overlap or touch any other sphere or periodic image (surface gap
     at least ``min_gap`` x radius). Boundaries are named ``sphere0``, ``sphere1``, ...
+    ``element`` and ``order``: see :class:`Domain` and :func:`element_order`.
     """
     ng = load_ngsolve()
     from netgen.occ import Box, OCCGeometry, Pnt
 
     require(length > 0 and math.isfinite(length), "length", length, "must be positive")
-    check_order(order)
+    order = element_order(element, order)
     centers = _check_sphere_placement(centers, radius, (length,) * 3, (True,) * 3, min_gap,
                                       "cell")
     check_mesh_size(maxh, radius, "sphere radius")
@@ -148,7 +178,7 @@ def periodic_spheres(centers, radius: float, length: float = 1.0, *, maxh: float
     return Domain(mesh, tuple(s.name for s in spheres), True, length ** 3, spheres,
                   maxh, order, refinements,
                   f"periodic cell L = {length:g} with {len(spheres)} sphere(s) of radius "
-                  f"{radius:g}")
+                  f"{radius:g}", element=element)
 
 
 def _check_sphere_placement(centers, radius: float, lengths, periodic, min_gap: float,
@@ -207,9 +237,12 @@ SC_CLOSE_PACKING = math.pi / 6.0
 
 
 def simple_cubic_cell(volume_fraction: float, *, maxh: float, per_side: int = 1,
-                      length: float = 1.0, order: int = 2, refinements: int = 0) -> Domain:
+                      length: float = 1.0, order: int | None = None, refinements: int = 0,
+                      element: str = "taylor-hood") -> Domain:
     """Periodic cell with a ``per_side``^3 simple cubic array of spheres at ``volume_fraction``
-    (the Zick–Homsy problem; the spheres sit at the centres of the sub-cubes)."""
+    (the Zick–Homsy problem; the spheres sit at the centres of the sub-cubes). ``element``:
+    "taylor-hood" or "mini" (:class:`Domain`)."""
+    order = element_order(element, order)
     require(0 < volume_fraction < SC_CLOSE_PACKING, "volume_fraction", volume_fraction,
             f"must lie in (0, {SC_CLOSE_PACKING:.4f}) (pi/6: touching spheres)")
     require(isinstance(per_side, int) and 1 <= per_side <= 5, "per_side", per_side,
@@ -222,7 +255,7 @@ def simple_cubic_cell(volume_fraction: float, *, maxh: float, per_side: int = 1,
     grid = (np.arange(per_side) + 0.5) * step
     centers = np.array([(x, y, z) for x in grid for y in grid for z in grid])
     dom = periodic_spheres(centers, a, length, maxh=maxh, order=order, refinements=refinements,
-                           min_gap=0.0)
+                           min_gap=0.0, element=element)
     dom.description = (f"simple cubic array, c = {volume_fraction:g}, {per_side}^3 sphere(s) "
                        f"of radius {a:.5g} in a periodic cell L = {length:g}")
     dom.extra["volume_fraction"] = volume_fraction
@@ -230,19 +263,20 @@ def simple_cubic_cell(volume_fraction: float, *, maxh: float, per_side: int = 1,
 
 
 def symmetric_cubic_cell(volume_fraction: float, *, maxh: float, length: float = 1.0,
-                         order: int = 2) -> Domain:
+                         order: int | None = None, element: str = "taylor-hood") -> Domain:
     """One eighth of the simple cubic cell for flow along x: the octant [0, L/2]^3 with an
     eighth of the sphere at the corner (centre at the origin). Planes y = 0, L/2 (``y_planes``)
     and z = 0, L/2 (``z_planes``) are mirror planes (normal velocity zero); on x = 0, L/2
     (``x_planes``) Stokes flow is symmetric under the mirror x -> -x combined with flow
-    reversal, so u_y = u_z = 0 and p = 0 there (free normal traction). 8 copies."""
+    reversal, so u_y = u_z = 0 and p = 0 there (free normal traction). 8 copies.
+    ``element``: "taylor-hood" or "mini" (:class:`Domain`)."""
     ng = load_ngsolve()
     from netgen.occ import Box, OCCGeometry, Pnt, Sphere, X, Y, Z
 
+    order = element_order(element, order)
     require(0 < volume_fraction < SC_CLOSE_PACKING, "volume_fraction", volume_fraction,
             f"must lie in (0, {SC_CLOSE_PACKING:.4f}) (pi/6: touching spheres)")
     require(length > 0 and math.isfinite(length), "length", length, "must be positive")
-    check_order(order)
     a = sphere_radius(volume_fraction, 1, length)
     half = 0.5 * length
     require(half - a >= 1e-3 * a, "volume_fraction", volume_fraction,
@@ -261,7 +295,8 @@ def symmetric_cubic_cell(volume_fraction: float, *, maxh: float, length: float =
                   f"simple cubic array, c = {volume_fraction:g}: octant of the cell L = "
                   f"{length:g} with symmetry planes (flow along x)",
                   {"volume_fraction": volume_fraction},
-                  {"y": "x_planes|y_planes", "z": "x_planes|z_planes"}, 8, ("x_planes",))
+                  {"y": "x_planes|y_planes", "z": "x_planes|z_planes"}, 8, ("x_planes",),
+                  element)
 
 
 def channel(length: float = 1.0, width: float = 1.0, height: float = 1.0, *, maxh: float,

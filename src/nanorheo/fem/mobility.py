@@ -22,7 +22,7 @@ import numpy as np
 
 from nanorheo.core.errors import require
 from nanorheo.fem.forces import rigid_test_functions
-from nanorheo.fem.navier_stokes import taylor_hood_system
+from nanorheo.fem.navier_stokes import flow_system
 from nanorheo.fem.spaces import (
     body_force_form,
     ngsolve,
@@ -68,12 +68,12 @@ def free_sphere_motion(domain, *, viscosity: float = 1.0, boundary_velocity: dic
     require(ext_t.shape == (n, 3), "external_torque", ext_t.shape, f"must have shape ({n}, 3)")
     t0 = time.perf_counter()
     with task_manager(threads):
-        V, _, X, form = taylor_hood_system(domain, viscosity, 0.0)
+        V, _, X, form = flow_system(domain, viscosity, 0.0)
         state = ng.GridFunction(X)
         form.AssembleLinearization(state.vec)
         inverse = form.mat.Inverse(X.FreeDofs(), inverse="umfpack")
         t_factor = time.perf_counter()
-        load = body_force_form(V, body_force)
+        load = body_force_form(V, body_force, domain.element)
         modes = [rigid_test_functions(V, domain, s) for s in domain.spheres]
         tests = [w for forces, torques in modes for w in (*forces, *torques)]
         residual = state.vec.CreateVector()

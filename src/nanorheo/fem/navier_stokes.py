@@ -1,5 +1,6 @@
-"""Steady incompressible Navier–Stokes flow by Newton's method: Taylor–Hood P2/P1, each Newton
-step solved by a sparse direct factorization (UMFPACK).
+"""Steady incompressible Navier–Stokes flow by Newton's method: Taylor–Hood P2/P1 (or the MINI
+element, ``domain.element``), each Newton step solved by a sparse direct factorization
+(UMFPACK).
 
 Weak form (symmetric strain, as :mod:`nanorheo.fem.stokes`): find u (u = g on walls), p with
     2 mu (eps(u), eps(v)) + rho ((grad u) u, v) - (p, div v) = (f, v)   for all v
@@ -25,10 +26,10 @@ from nanorheo.fem.field import FlowField
 from nanorheo.fem.spaces import (
     body_force_form,
     dx,
+    flow_spaces,
     ngsolve,
     set_boundary_velocity,
     task_manager,
-    taylor_hood,
 )
 from nanorheo.fem.stokes import check_viscosity, viscous_form
 
@@ -39,10 +40,11 @@ def has_outflow(domain) -> bool:
     return bool(domain.outflow)
 
 
-def navier_stokes_form(space, viscosity: float, density: float, mean_zero: bool):
-    """The nonlinear form a((u, p[, lam]), (v, q[, nu])) on the Taylor–Hood product ``space``
-    (per unit volume: viscous + convective - pressure - continuity); with ``mean_zero`` a
-    Lagrange multiplier (NumberSpace) holds the integral of p at zero."""
+def navier_stokes_form(space, viscosity: float, density: float, mean_zero: bool,
+                       element: str = "taylor-hood"):
+    """The nonlinear form a((u, p[, lam]), (v, q[, nu])) on the velocity-pressure product
+    ``space`` of ``element`` (per unit volume: viscous + convective - pressure - continuity);
+    with ``mean_zero`` a Lagrange multiplier (NumberSpace) holds the integral of p at zero."""
     ng = ngsolve()
     if mean_zero:
         (u, p, lam), (v, q, mu) = space.TnT()
@@ -53,19 +55,20 @@ def navier_stokes_form(space, viscosity: float, density: float, mean_zero: bool)
                  - ng.div(v) * p - ng.div(u) * q)
     if mean_zero:
         integrand = integrand + p * mu + q * lam
-    form += integrand * dx()
+    form += integrand * dx(element)
     return form
 
 
-def taylor_hood_system(domain, viscosity: float, density: float):
-    """(V, Q, X, form): the Taylor–Hood spaces of ``domain``, their product X (with the
+def flow_system(domain, viscosity: float, density: float):
+    """(V, Q, X, form): the velocity and pressure spaces of ``domain`` (its element:
+    Taylor–Hood or MINI, :func:`nanorheo.fem.spaces.flow_spaces`), their product X (with the
     mean-zero pressure multiplier where no outflow fixes the pressure: periodic cells, closed
     boxes) and :func:`navier_stokes_form` on it."""
     ng = ngsolve()
-    V, Q, _ = taylor_hood(domain)
+    V, Q, _ = flow_spaces(domain)
     mean_zero = domain.periodic or not has_outflow(domain)
     X = V * Q * ng.NumberSpace(domain.mesh) if mean_zero else V * Q
-    return V, Q, X, navier_stokes_form(X, viscosity, density, mean_zero)
+    return V, Q, X, navier_stokes_form(X, viscosity, density, mean_zero, domain.element)
 
 
 def solve_navier_stokes(domain, *, viscosity: float, density: float = 1.0,
@@ -89,8 +92,8 @@ def solve_navier_stokes(domain, *, viscosity: float, density: float = 1.0,
     require(int(max_newton) >= 1, "max_newton", max_newton, "must be an integer >= 1")
     t0 = time.perf_counter()
     with task_manager(threads):
-        V, Q, X, form = taylor_hood_system(domain, viscosity, density)
-        load = body_force_form(V, body_force)
+        V, Q, X, form = flow_system(domain, viscosity, density)
+        load = body_force_form(V, body_force, domain.element)
         state = ng.GridFunction(X)
         gu, gp = state.components[:2]
         if initial is not None:
@@ -138,4 +141,5 @@ def solve_navier_stokes(domain, *, viscosity: float, density: float = 1.0,
                      tuple(float(x) for x in body_force), momentum.vec,
                      {"method": "navier-stokes-newton", "newton_steps": len(history),
                       "newton_updates": history, "unknowns": X.ndof,
+                      "element": domain.element,
                       "wall_s": time.perf_counter() - t0, "density": density, "tol": tol})

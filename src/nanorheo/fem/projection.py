@@ -31,13 +31,13 @@ from nanorheo.fem.spaces import (
     body_force_form,
     componentwise,
     dx,
+    flow_spaces,
     ngsolve,
     require_no_slip_planes,
     scalar_inverse,
     set_boundary_velocity,
     subtract_mean,
     task_manager,
-    taylor_hood,
 )
 from nanorheo.fem.stokes import check_viscosity, viscous_form
 
@@ -72,36 +72,38 @@ class ProjectionSolver:
 
     def _setup(self) -> None:
         ng = ngsolve()
-        V, Q, S = taylor_hood(self.domain)
+        V, Q, S = flow_spaces(self.domain)
+        dxe = dx(self.domain.element)
         self.V, self.Q = V, Q
         u, v = V.TnT()
         p, q = Q.TnT()
         rho, mu, dt = self.density, self.viscosity, self.dt
-        self.mass = ng.BilinearForm(rho * ng.InnerProduct(u, v) * dx()).Assemble()
-        self.a = ng.BilinearForm(viscous_form(u, v, mu) * dx()).Assemble()
+        self.mass = ng.BilinearForm(rho * ng.InnerProduct(u, v) * dxe).Assemble()
+        self.a = ng.BilinearForm(viscous_form(u, v, mu) * dxe).Assemble()
         self.h = ng.BilinearForm((1.5 / dt * rho * ng.InnerProduct(u, v)
-                                  + viscous_form(u, v, mu)) * dx())
+                                  + viscous_form(u, v, mu)) * dxe)
         if self.velocity_solver == "cholesky":
             self.h.Assemble()
             self.h_inv = self.h.mat.Inverse(V.FreeDofs(), inverse="sparsecholesky")
         else:
             us, vs = S.TnT()
             scalar = ng.BilinearForm((1.5 / dt * rho * us * vs
-                                      + mu * ng.grad(us) * ng.grad(vs)) * dx())
-            self.h_pre = componentwise(scalar_inverse(scalar, S, "amg"), S.ndof)
+                                      + mu * ng.grad(us) * ng.grad(vs)) * dxe)
+            self.h_pre = componentwise(scalar_inverse(scalar, S, "amg",
+                                                      element=self.domain.element), S.ndof)
             # the AMG hierarchy lives with its form and space: keep them (NGSolve segfaults
             # when the preconditioner outlives them)
             self._amg_keepalive = (S, scalar)
             self.h.Assemble()
-        self.b = ng.BilinearForm(-ng.div(u) * q * dx()).Assemble()
-        self.lap_p = ng.BilinearForm(ng.grad(p) * ng.grad(q) * dx()).Assemble()
+        self.b = ng.BilinearForm(-ng.div(u) * q * dxe).Assemble()
+        self.lap_p = ng.BilinearForm(ng.grad(p) * ng.grad(q) * dxe).Assemble()
         # phi is fixed up to a constant (Neumann on every wall, periodic elsewhere): pin one
         # dof; the right-hand side sums to zero, so this only picks the constant
         # (a periodic space keeps its slave dofs, marked not free: pin the first free one)
         pinned = ng.BitArray(Q.FreeDofs())
         pinned.Clear(next(i for i in range(Q.ndof) if pinned[i]))
         self.lap_p_inv = self.lap_p.mat.Inverse(pinned, inverse="sparsecholesky")
-        self.mass_p = ng.BilinearForm(p * q * dx()).Assemble()
+        self.mass_p = ng.BilinearForm(p * q * dxe).Assemble()
         self.mass_p_inv = self.mass_p.mat.Inverse(Q.FreeDofs(), inverse="sparsecholesky")
         # the constant pressure mode: its share of the Poisson right-hand side (zero up to
         # quadrature on curved elements) is removed, else the pinned dof turns it into a
@@ -111,7 +113,7 @@ class ProjectionSolver:
         self._mass_one = self._one.CreateVector()
         self._mass_one.data = self.mass_p.mat * self._one
         self._volume = ng.InnerProduct(self._mass_one, self._one)
-        self.f = body_force_form(V, self.body_force)
+        self.f = body_force_form(V, self.body_force, self.domain.element)
 
         self.u, self.u_old = ng.GridFunction(V), ng.GridFunction(V)  # u^n, u^(n-1)
         self.u_old2 = ng.GridFunction(V)  # u^(n-2), for the BDF2 inertia of the residual
@@ -122,7 +124,7 @@ class ProjectionSolver:
         self.u_old2.vec.data = self.u.vec
         self.u_ext = ng.GridFunction(V)
         self.conv = ng.LinearForm(-rho * ng.InnerProduct(ng.Grad(self.u_ext) * self.u_ext, v)
-                                  * dx())
+                                  * dxe)
         self._lift = ng.GridFunction(V)
         set_boundary_velocity(self._lift, self.domain, self.boundary_velocity)
         self._rhs = self.f.vec.CreateVector()

@@ -1,9 +1,19 @@
 """Finite-element spaces and the linear-algebra pieces the flow solvers share.
 
-Taylor–Hood: velocity in continuous P_k (vector), pressure in continuous P_(k-1), both
-periodic where the domain is. The velocity operators (viscous Laplacian, mass) act on each
-Cartesian component alike, so one scalar factorization or one scalar algebraic-multigrid
-hierarchy serves all three components (:func:`componentwise`).
+Two inf-sup stable velocity/pressure pairs, chosen by ``domain.element``, both periodic where
+the domain is:
+
+- ``"taylor-hood"``: velocity in continuous P_k (vector), pressure in continuous P_(k-1),
+  k = ``domain.order`` (2 or 3; the geometry is curved to the same order);
+- ``"mini"`` (Arnold, Brezzi & Fortin, Calcolo 21, 337 (1984), doi:10.1007/BF02576171):
+  velocity in continuous P1 enriched by the quartic bubble lambda_1 lambda_2 lambda_3 lambda_4
+  of each tetrahedron (one dof per cell and component), pressure in continuous P1; the
+  lowest-order stable pair (``domain.order`` is then the geometry order only, 1 or 2).
+
+The velocity operators (viscous Laplacian, mass) act on each Cartesian component alike, so one
+scalar factorization or one scalar algebraic-multigrid hierarchy on the matching scalar space
+(same dofs as one velocity component, bubbles included) serves all three components
+(:func:`componentwise`).
 """
 
 from __future__ import annotations
@@ -23,9 +33,20 @@ VELOCITY_SOLVERS = ("cholesky", "amg")
 BONUS_INTORDER = 2
 
 
-def dx():
-    """Volume integration symbol for all flow forms (see :data:`BONUS_INTORDER`)."""
-    return ngsolve().dx(bonus_intorder=BONUS_INTORDER)
+#: extra quadrature order for the MINI element on top of :data:`BONUS_INTORDER`: NGSolve
+#: takes an element's order from its vertices (1), not from the quartic bubble, so by
+#: default it would integrate (grad b, grad b) (degree 6) at order 0 + bonus and (b, b)
+#: (degree 8) at 2 + bonus; 6 more give the orders of an order-4 element (K at c = 0.125,
+#: maxh 0.15, straight elements: 5.182 under-integrated, 5.343 with these orders and with 4
+#: more, exact; curved: 5.386 against 5.591)
+MINI_BONUS_INTORDER = 6
+
+
+def dx(element: str = "taylor-hood"):
+    """Volume integration symbol for all flow forms of ``element`` (see
+    :data:`BONUS_INTORDER`, :data:`MINI_BONUS_INTORDER`)."""
+    bonus = BONUS_INTORDER + (MINI_BONUS_INTORDER if element == "mini" else 0)
+    return ngsolve().dx(bonus_intorder=bonus)
 
 
 def ngsolve():
@@ -46,21 +67,61 @@ def task_manager(threads: int | None):
         yield
 
 
-def taylor_hood(domain):
-    """(velocity space, pressure space, scalar velocity-component space) on ``domain``.
+#: velocity/pressure pairs (``Domain.element``): Taylor–Hood P_k/P_(k-1) and MINI P1+bubble/P1
+ELEMENTS = ("taylor-hood", "mini")
+
+
+def check_element(element) -> None:
+    """One-line error unless ``element`` names a pair of :data:`ELEMENTS`."""
+    require(element in ELEMENTS, "element", element, f"must be one of {', '.join(ELEMENTS)}")
+
+
+def velocity_space(domain, *, scalar: bool = False, boundary: bool = True,
+                   periodic: bool = True):
+    """The velocity space of ``domain.element`` (``scalar``: one Cartesian component, for the
+    componentwise preconditioners), with the domain's Dirichlet walls and slip planes where
+    ``boundary``, wrapped in ``Periodic`` where ``periodic`` and the domain is.
+
+    MINI: continuous P1 with the cell order raised to 4 on tetrahedra and faces and edges kept
+    at order 1, so exactly one interior dof per cell, the quartic bubble (NGSolve's H1 basis
+    of order 4 has (4-1)(4-2)(4-3)/6 = 1 cell function on a tetrahedron). NGSolve's
+    ``VectorH1`` stores three such scalar spaces one after another, so the scalar space has
+    the dofs of one component in the same order (checked in the tests).
+    """
+    ng = ngsolve()
+    kw = {}
+    if boundary:
+        kw["dirichlet"] = domain.dirichlet
+        if not scalar:
+            kw.update({f"dirichlet{axis}": names for axis, names in domain.slip.items()})
+    make = ng.H1 if scalar else ng.VectorH1
+    if domain.element == "mini":
+        space = make(domain.mesh, order=1, **kw)
+        space.SetOrder(ng.TET, 4)
+        space.Update()
+    else:
+        space = make(domain.mesh, order=domain.order, **kw)
+    return ng.Periodic(space) if periodic and domain.periodic else space
+
+
+def pressure_space(domain, *, periodic: bool = True):
+    """Continuous pressure space of ``domain.element``: P_(k-1) (Taylor–Hood) or P1 (MINI)."""
+    ng = ngsolve()
+    order = 1 if domain.element == "mini" else domain.order - 1
+    space = ng.H1(domain.mesh, order=order)
+    return ng.Periodic(space) if periodic and domain.periodic else space
+
+
+def flow_spaces(domain):
+    """(velocity space, pressure space, scalar velocity-component space) of
+    ``domain.element`` on ``domain``.
 
     On slip planes (``domain.slip``) only the normal velocity component is fixed; the scalar
     space then does not describe every component (see :func:`require_no_slip_planes`).
     """
-    ng = ngsolve()
-    k = domain.order
-    normal = {f"dirichlet{axis}": names for axis, names in domain.slip.items()}
-    V = ng.VectorH1(domain.mesh, order=k, dirichlet=domain.dirichlet, **normal)
-    Q = ng.H1(domain.mesh, order=k - 1)
-    S = ng.H1(domain.mesh, order=k, dirichlet=domain.dirichlet)
-    if domain.periodic:
-        V, Q, S = ng.Periodic(V), ng.Periodic(Q), ng.Periodic(S)
-    return V, Q, S
+    check_element(domain.element)
+    return (velocity_space(domain), pressure_space(domain),
+            velocity_space(domain, scalar=True))
 
 
 def require_no_slip_planes(domain, solver: str) -> None:
@@ -70,14 +131,24 @@ def require_no_slip_planes(domain, solver: str) -> None:
             f"must be empty for {solver} (nanorheo.fem.navier_stokes handles slip planes)")
 
 
-def scalar_inverse(form, space, kind: str, freedofs=None):
+def scalar_inverse(form, space, kind: str, freedofs=None, element: str = "taylor-hood"):
     """Approximate inverse of the assembled scalar SPD ``form``: its sparse Cholesky factor, or
-    an ``h1amg`` preconditioner registered on the (not yet assembled) form. Assembles it."""
+    an ``h1amg`` preconditioner registered on the (not yet assembled) form. Assembles it.
+
+    MINI (``element``): ``h1amg`` on the space with cell bubbles is slow (scalar Laplacian,
+    5 k dofs: setup 2.3 s, 11 CG iterations 1.5 s); instead NGSolve's BDDC, whose wire basket
+    is the vertex dofs alone here, eliminates the bubbles cell by cell (exactly) and applies
+    ``h1amg`` to the P1 Schur complement (the same CG: setup 0.03 s, 12 iterations 0.02 s).
+    """
     ng = ngsolve()
     require(kind in VELOCITY_SOLVERS, "velocity_solver", kind,
             f"must be one of {', '.join(VELOCITY_SOLVERS)}")
+    check_element(element)
     if kind == "amg":
-        pre = ng.Preconditioner(form, "h1amg")
+        if element == "mini":
+            pre = ng.Preconditioner(form, "bddc", coarsetype="h1amg")
+        else:
+            pre = ng.Preconditioner(form, "h1amg")
         form.Assemble()
         return pre.mat
     form.Assemble()
@@ -124,12 +195,17 @@ def set_boundary_velocity(gf, domain, boundary_velocity: dict | None) -> None:
     if values:
         cf = domain.mesh.BoundaryCF({name: as_vector_cf(v) for name, v in values.items()},
                                     default=ngsolve().CF((0.0, 0.0, 0.0)))
-        interpolate(gf, cf, domain, domain.order, vector=True,
+        interpolate(gf, cf, domain, "velocity",
                     definedon=domain.mesh.Boundaries("|".join(values)))
 
 
-def interpolate(gf, cf, domain, order: int, vector: bool, definedon=None) -> None:
-    """``gf.Set(cf)`` that is right on periodic spaces too.
+#: what :func:`interpolate` sets: a velocity or a pressure GridFunction of the domain
+FIELDS = ("velocity", "pressure")
+
+
+def interpolate(gf, cf, domain, field: str, definedon=None) -> None:
+    """``gf.Set(cf)`` that is right on periodic spaces too; ``gf`` lives in the ``field``
+    ("velocity" or "pressure") space of ``domain`` (:func:`flow_spaces`).
 
     On a mesh identified in two directions (the periodic channel) NGSolve's ``Set`` into a
     ``Periodic`` space leaves dofs on the identified edges wrong (a constant comes out with
@@ -137,34 +213,40 @@ def interpolate(gf, cf, domain, order: int, vector: bool, definedon=None) -> Non
     the values are set there and copied.
     """
     ng = ngsolve()
+    require(field in FIELDS, "field", field, f"must be one of {', '.join(FIELDS)}")
     kw = {} if definedon is None else {"definedon": definedon}
     if not domain.periodic:
         gf.Set(cf, **kw)
         return
-    plain = (ng.VectorH1 if vector else ng.H1)(domain.mesh, order=order)
+    if field == "velocity":
+        plain = velocity_space(domain, boundary=False, periodic=False)
+    else:
+        plain = pressure_space(domain, periodic=False)
     require(plain.ndof == gf.space.ndof, "space", gf.space.ndof,
-            f"must number its dofs like the plain order-{order} space ({plain.ndof})")
+            f"must number its dofs like the plain {domain.element} {field} space "
+            f"({plain.ndof})")
     tmp = ng.GridFunction(plain)
     tmp.Set(cf, **kw)
     gf.vec.data = tmp.vec
 
 
-def body_force_form(space, body_force):
-    """Assembled load vector (f, v) of a uniform body force (a zero force: the zero vector)."""
+def body_force_form(space, body_force, element: str = "taylor-hood"):
+    """Assembled load vector (f, v) of a uniform body force (a zero force: the zero vector)
+    on the velocity ``space`` of ``element``."""
     ng = ngsolve()
     v = space.TestFunction()
     form = ng.LinearForm(space)
     if any(float(x) != 0.0 for x in body_force):
-        form += ng.InnerProduct(ng.CF(tuple(float(x) for x in body_force)), v) * dx()
+        form += ng.InnerProduct(ng.CF(tuple(float(x) for x in body_force)), v) * dx(element)
     return form.Assemble()
 
 
 def subtract_mean(gf, domain) -> None:
-    """Shift the Taylor–Hood pressure ``gf`` on ``domain`` by a constant so its integral over
-    the fluid vanishes (the pressure's free constant)."""
+    """Shift the pressure ``gf`` on ``domain`` by a constant so its integral over the fluid
+    vanishes (the pressure's free constant)."""
     ng = ngsolve()
     mesh = domain.mesh
     mean = ng.Integrate(gf, mesh) / ng.Integrate(ng.CF(1.0), mesh)
     one = ng.GridFunction(gf.space)
-    interpolate(one, ng.CF(1.0), domain, domain.order - 1, vector=False)
+    interpolate(one, ng.CF(1.0), domain, "pressure")
     gf.vec.data -= mean * one.vec

@@ -1,15 +1,17 @@
-"""Steady Stokes flow, fully coupled: Taylor–Hood P2/P1, MinRes with a block-diagonal
-preconditioner.
+"""Steady Stokes flow, fully coupled: Taylor–Hood P2/P1 or MINI P1+bubble/P1 (the domain's
+``element``), MinRes with a block-diagonal preconditioner.
 
 Weak form (symmetric strain, so the natural traction is the physical one and residual torques
 are exact): find u (u = g on walls), p with
     2 mu (eps(u), eps(v)) - (p, div v) = (f, v)   for all v (v = 0 on walls)
     -(div u, q) = 0                               for all q.
 Preconditioner diag(A_hat^-1, mu M_p^-1): A_hat = mu times the scalar Laplacian on each
-velocity component (Korn: spectrally equivalent to the strain form), inverted by sparse
-Cholesky or one V-cycle of algebraic multigrid; M_p the pressure mass matrix (Jacobi). The
-pressure's constant mode (periodic cells, closed shells) is left to MinRes, which stays in the
-range for a consistent right-hand side; the reported pressure has zero mean.
+velocity component (Korn: spectrally equivalent to the strain form; the scalar space has the
+dofs of one component, MINI bubbles included), inverted by sparse Cholesky or one V-cycle of
+algebraic multigrid (for MINI: BDDC condensing the bubbles, AMG on the vertices); M_p the
+pressure mass matrix (Jacobi). The pressure's constant mode (periodic cells, closed shells) is
+left to MinRes, which stays in the range for a consistent right-hand side; the reported
+pressure has zero mean.
 """
 
 from __future__ import annotations
@@ -22,13 +24,13 @@ from nanorheo.fem.spaces import (
     body_force_form,
     componentwise,
     dx,
+    flow_spaces,
     ngsolve,
     require_no_slip_planes,
     scalar_inverse,
     set_boundary_velocity,
     subtract_mean,
     task_manager,
-    taylor_hood,
 )
 
 
@@ -61,18 +63,19 @@ def solve_stokes(domain, *, viscosity: float = 1.0, body_force=(1.0, 0.0, 0.0),
     require_no_slip_planes(domain, "solve_stokes")
     t0 = time.perf_counter()
     with task_manager(threads):
-        V, Q, S = taylor_hood(domain)
+        V, Q, S = flow_spaces(domain)
+        dxe = dx(domain.element)
         u, v = V.TnT()
         p, q = Q.TnT()
         us, vs = S.TnT()
-        a = ng.BilinearForm(viscous_form(u, v, viscosity) * dx()).Assemble()
-        b = ng.BilinearForm(-ng.div(u) * q * dx()).Assemble()
-        lap = ng.BilinearForm(viscosity * ng.grad(us) * ng.grad(vs) * dx())
-        lap_inv = scalar_inverse(lap, S, velocity_solver)
-        mass = ng.BilinearForm(p * q / viscosity * dx())
+        a = ng.BilinearForm(viscous_form(u, v, viscosity) * dxe).Assemble()
+        b = ng.BilinearForm(-ng.div(u) * q * dxe).Assemble()
+        lap = ng.BilinearForm(viscosity * ng.grad(us) * ng.grad(vs) * dxe)
+        lap_inv = scalar_inverse(lap, S, velocity_solver, element=domain.element)
+        mass = ng.BilinearForm(p * q / viscosity * dxe)
         mass_pre = ng.Preconditioner(mass, "local")
         mass.Assemble()
-        f = body_force_form(V, body_force)
+        f = body_force_form(V, body_force, domain.element)
         t_setup = time.perf_counter()
 
         gu, gp = ng.GridFunction(V), ng.GridFunction(Q)
@@ -97,7 +100,8 @@ def solve_stokes(domain, *, viscosity: float = 1.0, body_force=(1.0, 0.0, 0.0),
     require(solver.iterations < maxiter, "maxiter", maxiter,
             f"MinRes did not reach tol = {tol:g} (raise maxiter or use another solver)")
     return FlowField(domain, gu, gp, viscosity, tuple(float(x) for x in body_force), residual,
-                     {"method": "stokes-coupled", "velocity_solver": velocity_solver,
+                     {"method": "stokes-coupled", "element": domain.element,
+                      "velocity_solver": velocity_solver,
                       "iterations": solver.iterations, "unknowns": V.ndof + Q.ndof,
                       "setup_s": t_setup - t0, "solve_s": t_solve - t_setup,
                       "wall_s": time.perf_counter() - t0, "tol": tol})

@@ -4,7 +4,8 @@ plane Poiseuille flow.
 
 Drag: F = 6 pi mu a K U, F the force per sphere that balances the mean pressure drop
 (-grad p_mean x cell volume / spheres) and U the superficial velocity. Lengths in units of
-the cell edge, mu = 1, flow driven by a unit body force along x.
+the cell edge, mu = 1, flow driven by a unit body force along x. ``element`` picks the
+velocity/pressure pair: Taylor–Hood P2/P1 (default) or MINI P1+bubble/P1.
 """
 
 from __future__ import annotations
@@ -20,6 +21,7 @@ from nanorheo.fem import reference as ref
 from nanorheo.fem.mesh import SC_CLOSE_PACKING, simple_cubic_cell, symmetric_cubic_cell
 from nanorheo.fem.navier_stokes import solve_navier_stokes
 from nanorheo.fem.projection import ProjectionSolver
+from nanorheo.fem.spaces import check_element
 from nanorheo.fem.stokes import solve_stokes
 from nanorheo.io.files import atomic_write_json
 from nanorheo.io.table import write_table
@@ -56,10 +58,12 @@ def solve_array(domain, method: str = "coupled", *, dt: float = 0.05, threads: i
 
 def drag_point(c: float, *, maxh: float = DEFAULT_MAXH, per_side: int = 1,
                method: str = "coupled", dt: float = 0.05, refinements: int = 0,
-               velocity_solver: str = "cholesky", threads: int | None = None) -> dict:
+               velocity_solver: str = "cholesky", threads: int | None = None,
+               element: str = "taylor-hood") -> dict:
     """K at volume fraction ``c`` with its reference and relative deviation."""
     t0 = time.perf_counter()
-    domain = simple_cubic_cell(c, maxh=maxh, per_side=per_side, refinements=refinements)
+    domain = simple_cubic_cell(c, maxh=maxh, per_side=per_side, refinements=refinements,
+                               element=element)
     t_mesh = time.perf_counter() - t0
     flow = solve_array(domain, method, dt=dt, threads=threads, velocity_solver=velocity_solver)
     K = drag_coefficient(flow)
@@ -69,7 +73,7 @@ def drag_point(c: float, *, maxh: float = DEFAULT_MAXH, per_side: int = 1,
         K_ref, source = float("nan"), "none"
     return {"c": c, "K": K, "K_ref": K_ref, "reference": source,
             "relative_error": K / K_ref - 1.0, "h": domain.h, "per_side": per_side,
-            "unknowns": flow.unknowns, "method": method,
+            "unknowns": flow.unknowns, "method": method, "element": element,
             "iterations": flow.info.get("iterations", flow.info.get("steps")),
             "mesh_s": t_mesh, "wall_s": time.perf_counter() - t0}
 
@@ -77,19 +81,20 @@ def drag_point(c: float, *, maxh: float = DEFAULT_MAXH, per_side: int = 1,
 def drag_vs_volume_fraction(fractions=DEFAULT_FRACTIONS, *, maxh: float = DEFAULT_MAXH,
                             method: str = "coupled", per_side: int = 1,
                             out: str | Path | None = None, threads: int | None = None,
-                            echo=None) -> dict:
+                            echo=None, element: str = "taylor-hood") -> dict:
     """The report's Fig. 2: K(c) against Zick & Homsy and the Sangani–Acrivos series."""
+    check_element(element)
     for c in fractions:  # every point valid before the first solve
         require(0 < c < SC_CLOSE_PACKING, "c", c,
                 f"must lie in (0, {SC_CLOSE_PACKING:.4f}) (pi/6: touching spheres)")
     rows = []
     for c in fractions:
         rows.append(drag_point(float(c), maxh=maxh, per_side=per_side, method=method,
-                               threads=threads))
+                               threads=threads, element=element))
         if echo is not None:
             echo(_row_line(rows[-1]))
     errors = [abs(r["relative_error"]) for r in rows if math.isfinite(r["relative_error"])]
-    result = {"points": rows, "maxh": maxh, "method": method,
+    result = {"points": rows, "maxh": maxh, "method": method, "element": element,
               "max_relative_error": max(errors) if errors else None}
     if out is not None:
         _write_drag(Path(out), result)
@@ -125,19 +130,23 @@ CELLS = ("periodic", "octant")
 
 def convergence(c: float = CONVERGENCE_FRACTION, *, maxh: float = 0.4, levels: int = 4,
                 method: str = "coupled", velocity_solver: str = "amg", cell: str = "periodic",
-                threads: int | None = None, out: str | Path | None = None, echo=None) -> dict:
+                threads: int | None = None, out: str | Path | None = None, echo=None,
+                element: str = "taylor-hood") -> dict:
     """The report's Fig. 3: K on ``levels`` uniformly refined meshes (h halved each time, new
     points on the true sphere). Observed order p from three successive levels,
     p = log2((K_h - K_h/2) / (K_h/2 - K_h/4)); the error of each level against the
     Richardson extrapolation of the finest two with the last observed order. ``cell`` =
     "octant" solves the symmetry-plane eighth of the cell by one direct solve (``method``
-    and ``velocity_solver`` do not apply), which reaches one level more on this machine."""
+    and ``velocity_solver`` do not apply), which reaches one level more on this machine.
+    ``element``: "taylor-hood" (P2/P1, curved P2 sphere) or "mini" (P1+bubble/P1, sphere
+    curved to :data:`nanorheo.fem.mesh.MINI_GEOMETRY_ORDER`)."""
     require(levels >= 3, "levels", levels, "must be >= 3 (an order needs three meshes)")
     require(cell in CELLS, "cell", cell, f"must be one of {', '.join(CELLS)}")
+    check_element(element)
     if cell == "octant":
-        domain = symmetric_cubic_cell(c, maxh=maxh)
+        domain = symmetric_cubic_cell(c, maxh=maxh, element=element)
     else:
-        domain = simple_cubic_cell(c, maxh=maxh)
+        domain = simple_cubic_cell(c, maxh=maxh, element=element)
     rows = []
     for k in range(levels):
         if k:
@@ -163,7 +172,7 @@ def convergence(c: float = CONVERGENCE_FRACTION, *, maxh: float = 0.4, levels: i
         r["error_vs_extrapolated"] = abs(r["K"] / K_inf - 1.0)
     result = {"c": c, "levels": rows, "observed_orders": orders, "order": p,
               "K_extrapolated": K_inf, "method": method if cell == "periodic" else "direct",
-              "cell": cell}
+              "cell": cell, "element": element}
     if out is not None:
         _write_convergence(Path(out), result)
     return result

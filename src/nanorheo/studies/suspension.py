@@ -113,9 +113,11 @@ def _require_steps(steps: int, dt: float, blocks: int, every: int, t_max: float)
 
 def colloid_diffusion(config: cfg.Config, steps: int, every: int = 10, blocks: int = 10,
                       t_fit: tuple[float, float] = (10.0, 50.0), equilibrate: int = 2000,
-                      threads: int | None = None) -> dict:
-    """D [a0^2/tau] of the colloids of an unsheared suspension from their MSD (all colloids,
-    ``blocks`` blocks), the periodic-box value (no Yeh–Hummer correction)."""
+                      threads: int | None = None, frames_file: str | Path | None = None) -> dict:
+    """D [a0^2/tau] of the colloids of an unsheared suspension from their MSD over ``t_fit``
+    [tau] (all colloids, ``blocks`` blocks), the periodic-box value (no Yeh–Hummer correction).
+    ``frames_file``: also save the unwrapped colloid positions every ``every`` steps (npz:
+    ``positions`` (frames, N, 3), ``frame_dt``) to re-fit other windows later."""
     require(config.shear.method == "none", "shear.method", config.shear.method,
             "must be 'none' for a diffusion run")
     _require_steps(steps, config.dt, blocks, every, t_fit[1])
@@ -126,7 +128,10 @@ def colloid_diffusion(config: cfg.Config, steps: int, every: int = 10, blocks: i
     for _ in range(steps // every):
         sim.run(every, progress=False)
         frames.append(col.positions.copy())
-    d, d_err = diffusion(np.array(frames), every * config.dt, t_min=t_fit[0], t_max=t_fit[1],
+    frames = np.array(frames)
+    if frames_file is not None:
+        np.savez_compressed(frames_file, positions=frames, frame_dt=every * config.dt)
+    d, d_err = diffusion(frames, every * config.dt, t_min=t_fit[0], t_max=t_fit[1],
                          blocks=blocks)
     return {"phi": volume_fraction(sim.state.box, col.radius), "colloids": len(col.radius),
             "D": d, "D_err": d_err, "wall_s": sim.wall_time, "pushed": job.coupled.pushed}
@@ -144,66 +149,174 @@ def _slope_fits(phi: np.ndarray, y: np.ndarray, err: np.ndarray) -> dict:
     coef, *_ = np.linalg.lstsq(A, (y - 1.0) / err, rcond=None)
     cov = np.linalg.inv(A.T @ A)
     low = phi <= 0.2 + 1e-9
-    a = phi[low] / err[low]
-    k = float(a @ ((y[low] - 1.0) / err[low]) / (a @ a))
+    k = k_err = float("nan")  # no point at phi <= 0.2: no line
+    if low.any():
+        a = phi[low] / err[low]
+        k = float(a @ ((y[low] - 1.0) / err[low]) / (a @ a))
+        k_err = float(1.0 / math.sqrt(a @ a))
     return {"initial_slope": float(coef[0]), "initial_slope_err": float(math.sqrt(cov[0, 0])),
-            "quadratic": float(coef[1]), "linear_slope_phi_le_0.2": k,
-            "linear_slope_err": float(1.0 / math.sqrt(a @ a))}
+            "quadratic": float(coef[1]), "linear_slope_phi_le_0.2": k, "linear_slope_err": k_err}
+
+
+def _free_intercept_slope(phi: np.ndarray, d: np.ndarray, err: np.ndarray) -> dict:
+    """Initial slope k of D(phi) = D0 (1 + k phi + q phi^2) with D0 fitted too (weighted
+    least squares): k = b/a of a + b phi + c phi^2 (a line a + b phi with three points; NaN
+    with fewer), its error propagated from the fit covariance. The one-colloid D0 enters as
+    one point with its own error instead of fixing the intercept: at long MSD windows one
+    colloid gives a noisy D0 (few independent displacements) and the fixed-intercept fit
+    passes all of that noise to the slope."""
+    degree = min(2, phi.size - 2)
+    if degree < 1:
+        nan = float("nan")
+        return {"free_intercept_slope": nan, "free_intercept_slope_err": nan,
+                "free_intercept_D0": nan, "free_intercept_D0_err": nan}
+    A = np.column_stack([phi**p for p in range(degree + 1)]) / err[:, None]
+    coef, *_ = np.linalg.lstsq(A, d / err, rcond=None)
+    cov = np.linalg.inv(A.T @ A)
+    a, b = coef[0], coef[1]
+    grad = np.zeros(degree + 1)
+    grad[:2] = (-b / a**2, 1.0 / a)
+    return {"free_intercept_slope": float(b / a),
+            "free_intercept_slope_err": float(math.sqrt(grad @ cov @ grad)),
+            "free_intercept_D0": float(a), "free_intercept_D0_err": float(math.sqrt(cov[0, 0]))}
+
+
+def _diffusion_box(base: dict, phi: float) -> dict:
+    """What the D(phi) analysis needs of the box of ``base``: cells, a0, kT, the solvent
+    viscosity eta_s from SRD theory, and the volume fraction of one colloid."""
+    probe = config_at(base, phi)
+    cells = list(probe.system.cells)
+    a0 = probe.system.a0
+    return {"cells": cells, "a0": a0, "kT": probe.system.kT,
+            "eta_s": srd_shear.srd_theory(probe).eta, "dt": probe.dt,
+            "phi_one": 4.0 / 3.0 * math.pi * probe.colloids.radius**3
+            / (float(np.prod(cells)) * a0**3)}
+
+
+def _diffusion_table(dilute: dict, rows: list[dict], box: dict) -> dict:
+    """Ratios D/D0 (periodic box and Yeh–Hummer corrected, see :func:`diffusion_vs_phi`) and
+    the initial-slope fits from the one-colloid run ``dilute`` and the suspension ``rows``
+    (each with ``phi``, ``D``, ``D_err`` [a0^2/tau]); adds the ratios to ``rows``."""
+    from nanorheo.analysis.msd import YEH_HUMMER_XI
+
+    cells = box["cells"]
+    cubic = cells[0] == cells[1] == cells[2]
+
+    def corrected(d, phi):
+        if not cubic:
+            return d
+        eta = box["eta_s"] * (1.0 + 2.5 * phi + 6.2 * phi**2)
+        return d + YEH_HUMMER_XI * box["kT"] / (6.0 * math.pi * eta * cells[0] * box["a0"])
+
+    d0, d0_err = dilute["D"], dilute["D_err"]
+    d0_inf = corrected(d0, dilute["phi"])
+    for r in rows:
+        ratio = r["D"] / d0
+        rel = math.hypot(r["D_err"] / r["D"], d0_err / d0)
+        ratio_inf = corrected(r["D"], r["phi"]) / d0_inf
+        r.update({"D_over_D0": ratio, "D_over_D0_err": ratio * rel,
+                  "D_inf_over_D0_inf": ratio_inf,
+                  "D_inf_over_D0_inf_err": math.hypot(r["D_err"] / d0_inf,
+                                                      d0_err / d0_inf * ratio_inf)})
+    phi = np.array([r["phi"] for r in rows])
+    key = "D_inf_over_D0_inf" if cubic else "D_over_D0"
+    fit = _slope_fits(phi, np.array([r[key] for r in rows]),
+                      np.array([r[key + "_err"] for r in rows]))
+    every = [dilute, *rows]  # the one-colloid run is a point too, at its small phi
+    fit.update(_free_intercept_slope(np.array([r["phi"] for r in every]),
+                                     np.array([corrected(r["D"], r["phi"]) for r in every]),
+                                     np.array([r["D_err"] for r in every])))
+    return {"D0": d0, "D0_err": d0_err, "D0_inf": d0_inf, "box_corrected": cubic,
+            "fitted": key, "dilute": dilute, "points": rows, "box": box, **fit,
+            "slope_short_time": SLOPE_SHORT, "slope_long_time": SLOPE_LONG}
+
+
+def _check_window(t_fit) -> tuple[float, float]:
+    require(len(t_fit) == 2 and 0 <= t_fit[0] < t_fit[1], "window", tuple(t_fit),
+            "must be two times 0 <= t_min < t_max [tau]")
+    return float(t_fit[0]), float(t_fit[1])
 
 
 def diffusion_vs_phi(phis, base: dict | None = None, steps: int = 50_000, steps_dilute=None,
-                     out: str | Path | None = None, threads: int | None = None) -> dict:
+                     out: str | Path | None = None, threads: int | None = None,
+                     t_fit: tuple[float, float] = (10.0, 50.0), blocks: int = 10,
+                     equilibrate: int = 2000) -> dict:
     """D(phi)/D0 for ``phis`` (each > 0) in the box of ``base`` (default
     :data:`DIFFUSION_BASE`); D0 from one colloid in the same box (``steps_dilute`` steps,
-    default 4 ``steps``: one colloid gives few samples).
+    default 4 ``steps``: one colloid gives few samples). D from the MSD slope over ``t_fit``
+    [tau] in ``blocks`` blocks: the default 10–50 tau is short against the Brownian time
+    R^2/D0 (~350 tau at R = 2 a0), i.e. short-time self-diffusion; a window of several
+    R^2/D0 gives the long-time one; ``equilibrate`` steps before each. With ``out`` the
+    colloid trajectories are saved (``frames_phi<phi>.npz``, ``frames_dilute.npz``) and
+    :func:`refit_diffusion` fits other windows to them.
 
     In a cubic box both are also corrected to infinite size (Yeh–Hummer) with the viscosity of
     the suspension around the colloid, eta_s (1 + 2.5 phi + 6.2 phi^2) (Einstein–Batchelor):
     the periodic images' backflow is screened by the suspension, not the solvent, so taking
     eta_s at every phi would bias D/D0 upwards. The initial slope is fitted to the corrected
-    ratios (the periodic-box ones where the box is not cubic)."""
-    from nanorheo.analysis.msd import YEH_HUMMER_XI
+    ratios (the periodic-box ones where the box is not cubic), with D0 fixed to the one-colloid
+    value (``initial_slope``), and to the corrected D of every run, the one-colloid one
+    included, with D0 fitted (``free_intercept_slope``)."""
+    base = copy.deepcopy(base if base is not None else DIFFUSION_BASE)
+    base["shear"] = {"method": "none"}
+    t_fit = _check_window(t_fit)
+    box = _diffusion_box(base, float(phis[0]))
+    _require_steps(steps, box["dt"], blocks, 10, t_fit[1])
+
+    def frames_file(tag):
+        if out is None:
+            return None
+        Path(out).mkdir(parents=True, exist_ok=True)
+        return Path(out) / f"frames_{tag}.npz"
+
+    dilute = colloid_diffusion(config_at(base, box["phi_one"]), steps_dilute or 4 * steps,
+                               blocks=blocks, t_fit=t_fit, equilibrate=equilibrate,
+                               threads=threads, frames_file=frames_file("dilute"))
+    rows = []
+    for phi in phis:
+        r = colloid_diffusion(config_at(base, float(phi)), steps, blocks=blocks, t_fit=t_fit,
+                              equilibrate=equilibrate, threads=threads,
+                              frames_file=frames_file(f"phi{float(phi):g}"))
+        r["phi_target"] = float(phi)
+        rows.append(r)
+    result = {**_diffusion_table(dilute, rows, box), "t_fit": list(t_fit), "blocks": blocks}
+    if out is not None:
+        _write_diffusion(Path(out), result)
+    return result
+
+
+def refit_diffusion(run_dir: str | Path, t_fit: tuple[float, float], blocks: int = 10,
+                    base: dict | None = None, out: str | Path | None = None) -> dict:
+    """Fit the saved trajectories of a :func:`diffusion_vs_phi` run in ``run_dir`` over another
+    MSD window ``t_fit`` [tau] (``base``: the run's base config, default
+    :data:`DIFFUSION_BASE`); written to ``out`` (default ``run_dir/window_<t_min>-<t_max>``)."""
+    import json
+
+    run_dir = Path(run_dir)
+    t_fit = _check_window(t_fit)
+    source = run_dir / "diffusion_phi.json"
+    require(source.exists(), "run directory", str(run_dir), "must hold diffusion_phi.json")
+    old = json.loads(source.read_text())
+
+    def refit(record: dict, tag: str) -> dict:
+        path = run_dir / f"frames_{tag}.npz"
+        require(path.exists(), "run directory", str(run_dir), f"must hold {path.name}")
+        with np.load(path) as f:
+            d, err = diffusion(f["positions"], float(f["frame_dt"]), t_min=t_fit[0],
+                               t_max=t_fit[1], blocks=blocks)
+        return {**{k: record[k] for k in ("phi", "colloids") if k in record},
+                **({"phi_target": record["phi_target"]} if "phi_target" in record else {}),
+                "D": d, "D_err": err}
 
     base = copy.deepcopy(base if base is not None else DIFFUSION_BASE)
     base["shear"] = {"method": "none"}
-    rows = []
-    probe = config_at(base, float(phis[0]))
-    _require_steps(steps, probe.dt, 10, 10, 50.0)
-    cells = probe.system.cells
-    box_volume = float(np.prod(cells)) * probe.system.a0**3
-    cubic = cells[0] == cells[1] == cells[2]
-    one = 4.0 / 3.0 * math.pi * probe.colloids.radius**3 / box_volume
-    eta_s = srd_shear.srd_theory(probe).eta
-    kT = probe.system.kT
-
-    def corrected(d, phi):
-        if not cubic:
-            return d
-        eta = eta_s * (1.0 + 2.5 * phi + 6.2 * phi**2)
-        return d + YEH_HUMMER_XI * kT / (6.0 * math.pi * eta * cells[0] * probe.system.a0)
-
-    dilute = colloid_diffusion(config_at(base, one), steps_dilute or 4 * steps, threads=threads)
-    d0, d0_err = dilute["D"], dilute["D_err"]
-    d0_inf = corrected(d0, dilute["phi"])
-    for phi in phis:
-        r = colloid_diffusion(config_at(base, float(phi)), steps, threads=threads)
-        ratio = r["D"] / d0
-        rel = math.hypot(r["D_err"] / r["D"], d0_err / d0)
-        ratio_inf = corrected(r["D"], r["phi"]) / d0_inf
-        r.update({"phi_target": float(phi), "D_over_D0": ratio, "D_over_D0_err": ratio * rel,
-                  "D_inf_over_D0_inf": ratio_inf,
-                  "D_inf_over_D0_inf_err": math.hypot(r["D_err"] / r["D"] * r["D"] / d0_inf,
-                                                      d0_err / d0_inf * ratio_inf)})
-        rows.append(r)
-    phi = np.array([r["phi"] for r in rows])
-    key = "D_inf_over_D0_inf" if cubic else "D_over_D0"
-    fit = _slope_fits(phi, np.array([r[key] for r in rows]),
-                      np.array([r[key + "_err"] for r in rows]))
-    result = {"D0": d0, "D0_err": d0_err, "D0_inf": d0_inf, "box_corrected": cubic,
-              "fitted": key, "dilute": dilute, "points": rows, **fit,
-              "slope_short_time": SLOPE_SHORT, "slope_long_time": SLOPE_LONG}
-    if out is not None:
-        _write_diffusion(Path(out), result)
+    box = _diffusion_box(base, float(old["points"][0]["phi_target"]))
+    dilute = refit(old["dilute"], "dilute")
+    rows = [refit(r, f"phi{r['phi_target']:g}") for r in old["points"]]
+    result = {**_diffusion_table(dilute, rows, box), "t_fit": list(t_fit), "blocks": blocks,
+              "refit_of": str(run_dir)}
+    _write_diffusion(Path(out) if out is not None
+                     else run_dir / f"window_{t_fit[0]:g}-{t_fit[1]:g}", result)
     return result
 
 

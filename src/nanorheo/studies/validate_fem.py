@@ -53,12 +53,14 @@ def drag_table(threads: int | None = None, maxh: float = drag_array.DEFAULT_MAXH
                  "< 1 % of Zick & Homsy / Sangani–Acrivos", res)
 
 
-def convergence_order(threads: int | None = None, levels: int = 3) -> Check:
-    """Observed order of the drag error in h at c = 0.27 between 1.7 and 2.5."""
-    res = drag_array.convergence(levels=levels, threads=threads)
+def convergence_order(threads: int | None = None, levels: int = 3, element: str = "taylor-hood",
+                      cell: str = "periodic", name: str = "drag-convergence") -> Check:
+    """Observed order of the drag error in h at c = 0.27 between 1.7 and 2.5 (the report's
+    second-order scheme; Taylor–Hood P2/P1 converges faster, MINI at second order)."""
+    res = drag_array.convergence(levels=levels, threads=threads, element=element, cell=cell)
     p = res["order"]
     successive = ", ".join(f"{o:.2f}" for o in res["observed_orders"])
-    return Check("drag-convergence", 1.7 <= p <= 2.5, f"order {p:.2f} (successive: {successive})",
+    return Check(name, 1.7 <= p <= 2.5, f"order {p:.2f} (successive: {successive})",
                  "1.7 … 2.5", res)
 
 
@@ -183,6 +185,8 @@ def checks(threads: int | None = None) -> dict[str, Callable]:
         "fixed-mesh-settling": lambda: fixed_mesh_settling(threads),
         "pair-shear": lambda: pair_shear(threads),
         "drag-convergence": lambda: convergence_order(threads),
+        "drag-convergence-mini": lambda: convergence_order(
+            threads, levels=4, element="mini", cell="octant", name="drag-convergence-mini"),
     }
 
 
