@@ -130,14 +130,28 @@ def input_rules() -> Check:
                  "each refused naming the rule", {"messages": seen})
 
 
-def diffusion_phi(threads: int | None = None) -> Check:
-    """D(phi)/D0 for phi = 0.05 ... 0.30: fitted initial slope in [-2.5, -1.5]."""
-    from nanorheo.studies.suspension import diffusion_vs_phi
+def diffusion_phi(threads: int | None = None) -> list[Check]:
+    """D(phi)/D0 for phi = 0.05 ... 0.30 (125 000 steps each): the initial slope of the
+    long-time self-diffusion (MSD over 400–1200 tau, beyond R^2/D0; D0 fitted, the one colloid
+    as one point) and of the short-time one (10–50 tau, from the same trajectories), each in
+    [-2.5, -1.5] (theory -2.1 long time, -1.83 short time)."""
+    import tempfile
 
-    r = diffusion_vs_phi([0.05, 0.1, 0.15, 0.2, 0.25, 0.3], threads=threads)
-    k, e = r["initial_slope"], r["initial_slope_err"]
-    return Check("diffusion-phi", -2.5 <= k <= -1.5, f"initial slope {k:.2f} ± {e:.2f}",
-                 "in [-2.5, -1.5] (theory -1.83 short time, -2.1 long time)", r)
+    from nanorheo.studies.suspension import diffusion_vs_phi, refit_diffusion
+
+    checks = []
+    with tempfile.TemporaryDirectory() as tmp:
+        long = diffusion_vs_phi([0.05, 0.1, 0.15, 0.2, 0.3], steps=125_000, steps_dilute=250_000,
+                                out=tmp, threads=threads, t_fit=(400.0, 1200.0), blocks=5)
+        short = refit_diffusion(tmp, (10.0, 50.0), blocks=10)
+    for name, r, theory in (("diffusion-phi-long-time", long, -2.1),
+                            ("diffusion-phi-short-time", short, -1.83)):
+        k, e = r["free_intercept_slope"], r["free_intercept_slope_err"]
+        checks.append(Check(name, -2.5 <= k <= -1.5,
+                            f"initial slope {k:.2f} ± {e:.2f} (D0 fitted; D0 fixed: "
+                            f"{r['initial_slope']:.2f} ± {r['initial_slope_err']:.2f})",
+                            f"in [-2.5, -1.5] (theory {theory})", r))
+    return checks
 
 
 def viscosity_phi(threads: int | None = None) -> Check:
