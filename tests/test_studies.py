@@ -90,3 +90,12 @@ def test_diffusion_refit_reproduces_the_run_and_fits_other_windows(tmp_path):
         suspension.refit_diffusion(tmp_path, (3.0, 1.0), base=small)
     with pytest.raises(Exception, match="must hold diffusion_phi.json"):
         suspension.refit_diffusion(tmp_path / "nowhere", (1.0, 3.0), base=small)
+
+
+@pytest.mark.parametrize("window,message", [
+    ("3,1", "--window = (3.0, 1.0): must be two times 0 <= t_min < t_max"),
+    ("a,b", "--window = 'a,b': must be t_min,t_max"),
+])
+def test_diffusion_cli_rejects_bad_windows(window, message, capsys):
+    assert cli.main(["study", "diffusion-phi", "--window", window]) == 2
+    assert message in capsys.readouterr().err

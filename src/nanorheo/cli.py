@@ -470,8 +470,7 @@ def _cmd_study(args) -> int:
             window = tuple(float(t) for t in args.window.split(","))
         except ValueError:
             raise NanorheoError(f"--window = {args.window!r}: must be t_min,t_max [tau]") from None
-        require(len(window) == 2 and 0 <= window[0] < window[1], "--window", args.window,
-                "must be t_min,t_max with 0 <= t_min < t_max [tau]")
+        window = suspension.check_window(window, "--window")
         require(args.blocks >= 2, "--blocks", args.blocks, "must be >= 2")
         if args.refit:
             out = Path(args.out) if args.out else (

@@ -231,10 +231,25 @@ def _diffusion_table(dilute: dict, rows: list[dict], box: dict) -> dict:
             "slope_short_time": SLOPE_SHORT, "slope_long_time": SLOPE_LONG}
 
 
-def _check_window(t_fit) -> tuple[float, float]:
-    require(len(t_fit) == 2 and 0 <= t_fit[0] < t_fit[1], "window", tuple(t_fit),
+def check_window(t_fit, field: str = "window") -> tuple[float, float]:
+    """The MSD fit window (t_min, t_max) [tau] as floats; one-line error naming ``field``
+    unless 0 <= t_min < t_max."""
+    require(len(t_fit) == 2 and 0 <= t_fit[0] < t_fit[1], field, tuple(t_fit),
             "must be two times 0 <= t_min < t_max [tau]")
     return float(t_fit[0]), float(t_fit[1])
+
+
+def _diffusion_base(base: dict | None) -> dict:
+    """A copy of ``base`` (default :data:`DIFFUSION_BASE`) at rest."""
+    base = copy.deepcopy(base if base is not None else DIFFUSION_BASE)
+    base["shear"] = {"method": "none"}
+    return base
+
+
+def _frames_path(run_dir: str | Path, tag: str | float) -> Path:
+    """Where a D(phi) run keeps the trajectory of ``tag``: "dilute" or a target phi."""
+    name = tag if isinstance(tag, str) else f"phi{float(tag):g}"
+    return Path(run_dir) / f"frames_{name}.npz"
 
 
 def diffusion_vs_phi(phis, base: dict | None = None, steps: int = 50_000, steps_dilute=None,
@@ -257,9 +272,8 @@ def diffusion_vs_phi(phis, base: dict | None = None, steps: int = 50_000, steps_
     ratios (the periodic-box ones where the box is not cubic), with D0 fixed to the one-colloid
     value (``initial_slope``), and to the corrected D of every run, the one-colloid one
     included, with D0 fitted (``free_intercept_slope``)."""
-    base = copy.deepcopy(base if base is not None else DIFFUSION_BASE)
-    base["shear"] = {"method": "none"}
-    t_fit = _check_window(t_fit)
+    base = _diffusion_base(base)
+    t_fit = check_window(t_fit)
     box = _diffusion_box(base, float(phis[0]))
     _require_steps(steps, box["dt"], blocks, 10, t_fit[1])
 
@@ -267,7 +281,7 @@ def diffusion_vs_phi(phis, base: dict | None = None, steps: int = 50_000, steps_
         if out is None:
             return None
         Path(out).mkdir(parents=True, exist_ok=True)
-        return Path(out) / f"frames_{tag}.npz"
+        return _frames_path(out, tag)
 
     dilute = colloid_diffusion(config_at(base, box["phi_one"]), steps_dilute or 4 * steps,
                                blocks=blocks, t_fit=t_fit, equilibrate=equilibrate,
@@ -276,7 +290,7 @@ def diffusion_vs_phi(phis, base: dict | None = None, steps: int = 50_000, steps_
     for phi in phis:
         r = colloid_diffusion(config_at(base, float(phi)), steps, blocks=blocks, t_fit=t_fit,
                               equilibrate=equilibrate, threads=threads,
-                              frames_file=frames_file(f"phi{float(phi):g}"))
+                              frames_file=frames_file(float(phi)))
         r["phi_target"] = float(phi)
         rows.append(r)
     result = {**_diffusion_table(dilute, rows, box), "t_fit": list(t_fit), "blocks": blocks}
@@ -293,26 +307,24 @@ def refit_diffusion(run_dir: str | Path, t_fit: tuple[float, float], blocks: int
     import json
 
     run_dir = Path(run_dir)
-    t_fit = _check_window(t_fit)
+    t_fit = check_window(t_fit)
     source = run_dir / "diffusion_phi.json"
     require(source.exists(), "run directory", str(run_dir), "must hold diffusion_phi.json")
     old = json.loads(source.read_text())
 
-    def refit(record: dict, tag: str) -> dict:
-        path = run_dir / f"frames_{tag}.npz"
+    def refit(record: dict, tag) -> dict:
+        path = _frames_path(run_dir, tag)
         require(path.exists(), "run directory", str(run_dir), f"must hold {path.name}")
         with np.load(path) as f:
             d, err = diffusion(f["positions"], float(f["frame_dt"]), t_min=t_fit[0],
                                t_max=t_fit[1], blocks=blocks)
-        return {**{k: record[k] for k in ("phi", "colloids") if k in record},
-                **({"phi_target": record["phi_target"]} if "phi_target" in record else {}),
+        return {**{k: record[k] for k in ("phi", "colloids", "phi_target") if k in record},
                 "D": d, "D_err": err}
 
-    base = copy.deepcopy(base if base is not None else DIFFUSION_BASE)
-    base["shear"] = {"method": "none"}
+    base = _diffusion_base(base)
     box = _diffusion_box(base, float(old["points"][0]["phi_target"]))
     dilute = refit(old["dilute"], "dilute")
-    rows = [refit(r, f"phi{r['phi_target']:g}") for r in old["points"]]
+    rows = [refit(r, r["phi_target"]) for r in old["points"]]
     result = {**_diffusion_table(dilute, rows, box), "t_fit": list(t_fit), "blocks": blocks,
               "refit_of": str(run_dir)}
     _write_diffusion(Path(out) if out is not None
