@@ -38,6 +38,7 @@ BAD = [
     ("colloids.epsilon", 0.0, "must be in (0, 10000.0]"),
     ("colloids.range", 0.0, "must be in (0, 100.0]"),
     ("colloids.virtual", "maybe", "valid boolean"),
+    ("colloids.virtual_density_ratio", 25.0, "must be in (0, 20.0]"),
     ("colloids.inside", "ignore", "'push-out', 'warn' or 'error'"),
     ("run.equilibration_steps", -5, "must be in [0, "),
     ("run.production_steps", 0, "must be in [1, "),
@@ -147,3 +148,9 @@ def test_dt_from_mean_free_path():
                    "srd": {"mean_free_path": 0.5, "collision_period": 5}})
     # lambda = dt_srd sqrt(kT/m) = 0.5 a0 = 1.0 -> dt_srd = 0.5; streaming dt = dt_srd / 5
     assert c.dt == pytest.approx(0.1)
+
+
+def test_the_config_and_the_integrator_share_the_virtual_density_default():
+    from nanorheo.srd.coupled import VIRTUAL_DENSITY_RATIO
+
+    assert cfg.ColloidConfig().virtual_density_ratio == VIRTUAL_DENSITY_RATIO

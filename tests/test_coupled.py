@@ -13,7 +13,8 @@ from nanorheo.srd.colloids import Colloids
 from nanorheo.srd.coupled import ColloidSRDIntegrator
 
 
-def _system(n_colloids=4, R=2.0, L=12, seed=1, rule="no-slip", virtual=True, potential=True):
+def _system(n_colloids=4, R=2.0, L=12, seed=1, rule="no-slip", virtual=True, potential=True,
+            virtual_density_ratio=1.0):
     box = Box(L, L, L)
     c = random_packing(box, R, n=n_colloids, seed=seed)
     x = solvent_outside(box, c, np.full(len(c), R), 5.0, seed=seed + 1)
@@ -27,13 +28,14 @@ def _system(n_colloids=4, R=2.0, L=12, seed=1, rule="no-slip", virtual=True, pot
     pot = PairPotential("wca", rcut=2 ** (1 / 6) * 2 * R + 0.01, eps=1.0, sigma_add=0.0) \
         if potential else None
     sim.operations.integrator = ColloidSRDIntegrator(SRDIntegrator(dt=0.1), col, pot,
-                                                     md_steps=5, rule=rule, virtual=virtual)
+                                                     md_steps=5, rule=rule, virtual=virtual,
+                                                     virtual_density_ratio=virtual_density_ratio)
     return sim, col
 
 
-@pytest.mark.parametrize("rule", ["no-slip", "slip"])
-def test_total_momentum_conserved_over_1000_steps(rule):
-    sim, col = _system(rule=rule)
+@pytest.mark.parametrize("rule, ratio", [("no-slip", 1.0), ("slip", 1.0), ("no-slip", 4.0)])
+def test_total_momentum_conserved_over_1000_steps(rule, ratio):
+    sim, col = _system(rule=rule, virtual_density_ratio=ratio)
     st = sim.state
     p0 = st.momentum() + col.momentum()
     sim.run(1000, progress=False)
@@ -121,6 +123,19 @@ def test_restart_is_bit_identical(tmp_path):
     assert np.array_equal(ca.angular_velocities, cc.angular_velocities)
 
 
+def test_virtual_particles_fill_the_colloids_at_the_chosen_density():
+    """The virtual particles of all cells a colloid covers number ratio x M x its volume
+    (stochastic rounding per cell, 27-point sampling of cut cells: a few per cent)."""
+    for ratio in (1.0, 3.5):
+        sim, col = _system(n_colloids=4, virtual_density_ratio=ratio)
+        sim.run(1, progress=False)
+        it = sim.operations.integrator
+        counts = [it.virtual_sums(t, np.random.default_rng(t).random(3), it.srd.grid)[1][:, 3].sum()
+                  for t in range(20)]
+        expected = ratio * 5.0 * 4 * (4.0 / 3.0) * np.pi * 2.0**3
+        assert abs(np.mean(counts) / expected - 1) < 0.02, (ratio, np.mean(counts), expected)
+
+
 def test_input_rules():
     box = Box(8, 8, 8)
     st = State(box, np.random.default_rng(0).random((2000, 3)) * 8, np.zeros((2000, 3)))
@@ -137,6 +152,9 @@ def test_input_rules():
         sim.run(1, progress=False)
     with pytest.raises(ConfigError, match="srd.collision_period = 2: must be 1 with colloids"):
         ColloidSRDIntegrator(SRDIntegrator(dt=0.1, collision_period=2), small)
+    with pytest.raises(ConfigError, match=r"colloids.virtual_density_ratio = 0: must be in "
+                                          r"\(0, 20\]"):
+        ColloidSRDIntegrator(SRDIntegrator(dt=0.1), small, virtual_density_ratio=0)
 
 
 def test_cells_after_the_bounces_equal_a_full_rebinning():
@@ -152,3 +170,63 @@ def test_cells_after_the_bounces_equal_a_full_rebinning():
     core_kernels.bin_cells(sim.state.positions, 1.0 / srd.a0, *srd._offsets(sim.timestep),
                            srd.grid.tables, full)
     np.testing.assert_array_equal(srd._cell, full)
+
+
+@pytest.mark.parametrize("held", [False, True])
+def test_virtual_particles_move_with_the_colloids_midpoint_velocity(held):
+    """The implicit exchange: the velocity (V, Omega) of every virtual particle of a colloid
+    is the mean of the colloid's velocity before and after it takes their impulse, to
+    rounding (a held colloid's V does not move); total momentum is conserved either way."""
+    sim, col = _system(n_colloids=1, virtual_density_ratio=3.0)
+    it = sim.operations.integrator
+    sim.run(5, progress=False)
+    col.velocities[:] = [[0.3, -0.2, 0.1]]
+    col.angular_velocities[:] = [[0.05, 0.2, -0.1]]
+    it.held[0] = held
+    seen = []
+    orig = it.midpoint_exchange
+
+    def spy(data, counts, cells, sums, dp, m):
+        before = sums.copy()
+        x0 = np.concatenate([col.velocities[0], col.angular_velocities[0]])
+        orig(data, counts, cells, sums, dp, m)
+        seen.append((before, sums.copy(), dp.copy(), x0, m))
+
+    it.midpoint_exchange = spy
+    sim.run(1, progress=False)
+    before, after, dp, x0, m = seen[0]
+    lever, nv = it._v_lever, after[:, 3]
+    assert len(nv) > 30 and np.array_equal(before[:, 3], nv)
+    # (V_m - V) + (Omega_m - Omega) x lever = the shift of each slot's velocity
+    rows = np.zeros((3 * len(nv), 6))
+    for d in range(3):
+        rows[d::3, d] = 1.0
+    rows[0::3, 4], rows[0::3, 5] = lever[:, 2], -lever[:, 1]
+    rows[1::3, 5], rows[1::3, 3] = lever[:, 0], -lever[:, 2]
+    rows[2::3, 3], rows[2::3, 4] = lever[:, 1], -lever[:, 0]
+    shift = ((after[:, :3] - before[:, :3]) / nv[:, None]).ravel()
+    half = np.linalg.lstsq(rows, shift, rcond=None)[0]
+    assert np.abs(rows @ half - shift).max() < 1e-12
+    gain = np.concatenate([-m * dp.sum(0), -m * np.cross(lever, dp).sum(0)])
+    w = np.concatenate([np.full(3, 0.0 if held else 1.0 / col.mass[0]),
+                        np.full(3, 1.0 / col.inertia[0])])
+    assert np.allclose(half, 0.5 * w * gain, rtol=1e-9, atol=1e-14)
+    assert np.abs(half[3:]).max() > 1e-6 and (held or np.abs(half[:3]).max() > 1e-6)
+
+
+def test_colloids_share_the_fluid_temperature_with_the_implicit_exchange():
+    """Equipartition at the default virtual density: four free colloids' translational and
+    rotational kT within 5 % of the fluid's (20 000 steps, no thermostat; measured -2 % and
+    -1 % with 1 % errors). The explicit exchange at the same density runs the rotation ~15 %
+    hot (docs/colloids.md)."""
+    sim, col = _system(n_colloids=4, virtual_density_ratio=3.0)
+    sim.run(500, progress=False)
+    trans, rot, fluid = [], [], []
+    for _ in range(1000):
+        sim.run(20, progress=False)
+        trans.append((col.mass[:, None] * col.velocities**2).mean())
+        rot.append((col.inertia[:, None] * col.angular_velocities**2).mean())
+        fluid.append((sim.state.velocities**2).mean())
+    kt_fluid = np.mean(fluid)
+    assert abs(np.mean(trans) / kt_fluid - 1) < 0.05, (np.mean(trans), kt_fluid)
+    assert abs(np.mean(rot) / kt_fluid - 1) < 0.05, (np.mean(rot), kt_fluid)

@@ -25,6 +25,19 @@ def test_krieger_dougherty_fit_recovers_phi_c():
     assert fit["chi2_per_dof"] < 4
 
 
+def test_krieger_dougherty_free_fit_recovers_phi_c_and_intrinsic_viscosity():
+    """Synthetic slip-like data ([eta] = 1.7, phi_c = 0.5) with 2 % errors: both parameters
+    back within 3 standard errors, which are small; chi^2/dof near 1."""
+    phi = np.linspace(0.05, 0.4, 8)
+    truth = suspension.krieger_dougherty(phi, 0.5, 1.7)
+    err = 0.02 * truth
+    y = truth + np.random.default_rng(7).normal(0, 1, phi.size) * err
+    fit = suspension.fit_krieger_dougherty(phi, y, err)
+    assert abs(fit["phi_c"] - 0.5) < 3 * fit["phi_c_err"] and fit["phi_c_err"] < 0.03
+    assert abs(fit["intrinsic_viscosity"] - 1.7) < 3 * fit["intrinsic_viscosity_err"]
+    assert fit["intrinsic_viscosity_err"] < 0.2 and fit["chi2_per_dof"] < 3
+
+
 def test_viscosity_vs_phi_writes_table_plot_json(tmp_path):
     res = suspension.viscosity_vs_phi([0.1, 0.2], TINY, out=tmp_path)
     assert [p["colloids"] for p in res["points"]] == [4, 7]

@@ -16,7 +16,6 @@ NOT_MET = {
                                 "tests/test_angular_momentum.py",
     "diffusion-slip": "standard collision: slip D/D_SE = 1.165 +- 0.051 (the collision does not "
                       "keep angular momentum; SRD+a: diffusion-slip-srda)",
-    "drag-no-slip": "drag 0.86 +- 0.04 of periodic Stokes (R = 2 a0, lambda = 0.1)",
     "drag-slip": "standard collision: 0.730 +- 0.046 of slip Stokes",
     "drag-slip-srda": "SRD+a: 0.898 +- 0.054 of slip Stokes (measured eta_s), 0.880 +- 0.030 at "
                       "160 000 steps: the surface friction in series (R = 4 a0: 0.911)",

@@ -101,7 +101,8 @@ MAX_PACKING = 0.55
 
 class ColloidConfig(_Section):
     """Colloids suspended in the SRD fluid (the report's section II.2): hard-sphere-like
-    spheres (WCA of the surface gap), coupled by bounce-back, M virtual particles per cut cell."""
+    spheres (WCA of the surface gap), coupled by bounce-back and by virtual particles in the
+    cut cells (``virtual_density_ratio`` x M per a0^3 of covered volume)."""
 
     volume_fraction: float = Field(0.2, description="phi, from a random packing")
     radius: float = Field(2.0, gt=0, le=1000.0, description="colloid radius [length]; "
@@ -116,6 +117,10 @@ class ColloidConfig(_Section):
                                                           "[length]; zero beyond 0.12 sigma")
     virtual: bool = Field(True, description="virtual particles in collision cells cut by "
                                             "colloids")
+    virtual_density_ratio: float = Field(3.0, gt=0, le=20.0,
+                                         description="virtual-particle density / M (1: M per "
+                                                     "full cell, Lamura et al.; 3: Stokes drag "
+                                                     "at R = 2 a0, docs/colloids.md)")
     inside: Literal["push-out", "warn", "error"] = "push-out"
 
     @model_validator(mode="after")

@@ -650,3 +650,101 @@ def virtual_particles(c_pos, vc, omega, radius, a0, shift, L, density, kT_over_m
             if k < 0:
                 break
         used[j] = k
+
+
+@njit(parallel=True, cache=True)
+def midpoint_virtual(data, counts, cells, sums, dp, first, lever, mass, inertia, held,
+                     srd_mass):
+    """Move the virtual particles of each colloid's cut cells to the colloid's midpoint
+    velocity of the exchange, in place (implicit, trapezoidal coupling).
+
+    After a collision the real particles of the cut cells gained ``dp`` (K, 3) [momentum / m]
+    from virtual particles that moved with the colloid's velocity X = (V, Omega) at its start.
+    The exchange is linear in X: the colloid gains dX = W (G X + h), W = diag(1/M, 1/I), with
+    G = sum over its slots of m beta [[A, -A S], [S A, -S A S]], A = f R - 1 (the cell's
+    record), S the cross-product matrix of the lever, beta = n_v (1 - n_v / n). Solving
+    (1 - W G / 2) (X_m - X) = W dX / 2 gives the midpoint X_m = X + dX(X_m) / 2; the
+    virtual momentum sums ``sums`` (K, 4) move to X_m, and the cut cells' records
+    (``data`` t = u - f R u) follow the new cell means. The caller recomputes ``dp`` from them
+    (momentum is conserved whatever X_m is). With the explicit exchange the colloid's velocity
+    relaxes by a finite step each collision and its temperature rises as 1 / (1 - W G / 2);
+    the midpoint rule keeps it at the bath's. ``first`` (nc + 1): colloid j's slots are
+    first[j] ... first[j + 1] - 1; ``held`` colloids (velocity imposed) are infinitely heavy
+    in translation. Cells shared by two colloids couple them; each is solved with the other
+    at its start velocity."""
+    nc = mass.shape[0]
+    for j in prange(nc):
+        g = np.zeros((6, 6))
+        rhs = np.zeros(6)
+        a = np.empty((3, 3))
+        a_s = np.empty((3, 3))  # A S
+        s_a = np.empty((3, 3))  # S A
+        sas = np.empty((3, 3))  # S A S
+        for k in range(first[j], first[j + 1]):
+            c = cells[k]
+            nv = sums[k, 3]
+            beta = srd_mass * nv * (1.0 - nv / counts[c])
+            for p in range(3):
+                for q in range(3):
+                    a[p, q] = data[c, 3 + 3 * p + q] - (1.0 if p == q else 0.0)
+            rx, ry, rz = lever[k, 0], lever[k, 1], lever[k, 2]
+            # S w = r x w: columns (0, rz, -ry), (-rz, 0, rx), (ry, -rx, 0)
+            for p in range(3):
+                a_s[p, 0] = a[p, 1] * rz - a[p, 2] * ry
+                a_s[p, 1] = a[p, 2] * rx - a[p, 0] * rz
+                a_s[p, 2] = a[p, 0] * ry - a[p, 1] * rx
+            for q in range(3):
+                s_a[0, q] = ry * a[2, q] - rz * a[1, q]
+                s_a[1, q] = rz * a[0, q] - rx * a[2, q]
+                s_a[2, q] = rx * a[1, q] - ry * a[0, q]
+            for p in range(3):
+                sas[p, 0] = s_a[p, 1] * rz - s_a[p, 2] * ry
+                sas[p, 1] = s_a[p, 2] * rx - s_a[p, 0] * rz
+                sas[p, 2] = s_a[p, 0] * ry - s_a[p, 1] * rx
+            for p in range(3):
+                for q in range(3):
+                    g[p, q] += beta * a[p, q]
+                    g[p, 3 + q] -= beta * a_s[p, q]
+                    g[3 + p, q] += beta * s_a[p, q]
+                    g[3 + p, 3 + q] -= beta * sas[p, q]
+            px, py, pz = dp[k, 0], dp[k, 1], dp[k, 2]
+            rhs[0] -= srd_mass * px
+            rhs[1] -= srd_mass * py
+            rhs[2] -= srd_mass * pz
+            rhs[3] -= srd_mass * (ry * pz - rz * py)
+            rhs[4] -= srd_mass * (rz * px - rx * pz)
+            rhs[5] -= srd_mass * (rx * py - ry * px)
+        if first[j + 1] == first[j]:
+            continue
+        w = np.empty(6)
+        for p in range(3):
+            w[p] = 0.0 if held[j] else 1.0 / mass[j]
+            w[3 + p] = 1.0 / inertia[j]
+        m = np.empty((6, 6))
+        b = np.empty(6)
+        for p in range(6):
+            for q in range(6):
+                m[p, q] = (1.0 if p == q else 0.0) - 0.5 * w[p] * g[p, q]
+            b[p] = 0.5 * w[p] * rhs[p]
+        x = np.linalg.solve(m, b)
+        for k in range(first[j], first[j + 1]):
+            rx, ry, rz = lever[k, 0], lever[k, 1], lever[k, 2]
+            nv = sums[k, 3]
+            sums[k, 0] += nv * (x[0] + x[4] * rz - x[5] * ry)
+            sums[k, 1] += nv * (x[1] + x[5] * rx - x[3] * rz)
+            sums[k, 2] += nv * (x[2] + x[3] * ry - x[4] * rx)
+            # the shift of this slot's virtual momentum, to be taken into its cell's record
+            dp[k, 0] = nv * (x[0] + x[4] * rz - x[5] * ry)
+            dp[k, 1] = nv * (x[1] + x[5] * rx - x[3] * rz)
+            dp[k, 2] = nv * (x[2] + x[3] * ry - x[4] * rx)
+    # the cut cells' means follow (serial: a cell may be listed by two colloids)
+    for k in range(cells.shape[0]):
+        c = cells[k]
+        inv_n = 1.0 / counts[c]
+        d0, d1, d2 = dp[k, 0] * inv_n, dp[k, 1] * inv_n, dp[k, 2] * inv_n
+        r0 = data[c, 3] * d0 + data[c, 4] * d1 + data[c, 5] * d2
+        r1 = data[c, 6] * d0 + data[c, 7] * d1 + data[c, 8] * d2
+        r2 = data[c, 9] * d0 + data[c, 10] * d1 + data[c, 11] * d2
+        data[c, 0] += d0 - r0
+        data[c, 1] += d1 - r1
+        data[c, 2] += d2 - r2

@@ -37,13 +37,20 @@ from nanorheo.operation import Integrator
 from nanorheo.srd._colloid_kernels import (
     VIRTUAL_CELL_BITS,
     compact_virtual,
+    midpoint_virtual,
     take_virtual_impulse,
     virtual_cells,
     virtual_particles,
 )
+from nanorheo.srd._kernels import virtual_impulse
 from nanorheo.srd.colloids import RULES, BounceWork, Colloids, bounce_back
 from nanorheo.srd.integrator import SRDIntegrator
 from nanorheo.srd.lees_edwards import wrap_sheared
+
+#: the default virtual-particle density / M for colloids (docs/colloids.md, "Surface friction
+#: and the virtual density"; io.config.ColloidConfig repeats it), and the largest accepted
+VIRTUAL_DENSITY_RATIO = 3.0
+MAX_VIRTUAL_DENSITY_RATIO = 20.0
 
 
 class ColloidSRDIntegrator(Integrator):
@@ -61,13 +68,18 @@ class ColloidSRDIntegrator(Integrator):
     virtual : fill the parts of collision cells covered by colloids with virtual particles
         moving with the colloid surface (at kT), M per full cell; their collision impulse goes
         to the colloid.
+    virtual_density_ratio : density of the virtual particles / the solvent's M (1: Lamura et
+        al.'s M per full cell). Larger values couple the surface more strongly to the fluid;
+        3 gives Stokes' drag within 10 % at R = 2 and 4 a0 (docs/colloids.md, "Surface
+        friction and the virtual density").
     """
 
     name = "integrator"
 
     def __init__(self, srd: SRDIntegrator, colloids: Colloids,
                  potential: PairPotential | None = None, md_steps: int = 10,
-                 rule: str = "no-slip", inside: str = "push-out", virtual: bool = True):
+                 rule: str = "no-slip", inside: str = "push-out", virtual: bool = True,
+                 virtual_density_ratio: float = VIRTUAL_DENSITY_RATIO):
         require(srd.collision_period == 1, "srd.collision_period", srd.collision_period,
                 "must be 1 with colloids")
         require(srd.walls is None, "srd.walls", srd.walls, "are not supported with colloids")
@@ -76,11 +88,22 @@ class ColloidSRDIntegrator(Integrator):
         require(not (rule == "slip" and virtual and srd.angular_momentum), "colloids.virtual",
                 virtual, "must be false for slip colloids with srd.angular_momentum (their "
                 "normal-only exchange is built for the standard collision)")
+        require(0.0 < float(virtual_density_ratio) <= MAX_VIRTUAL_DENSITY_RATIO,
+                "colloids.virtual_density_ratio", virtual_density_ratio,
+                f"must be in (0, {MAX_VIRTUAL_DENSITY_RATIO:g}]")
         self.srd, self.colloids, self.potential = srd, colloids, potential
+        self.virtual_density_ratio = float(virtual_density_ratio)
         self._bounce_work = BounceWork()
         self._vp_work = None  # slot arrays of the SRD+a virtual point particles, reused
         self.md_steps, self.rule, self.inside = int(md_steps), rule, inside
         self.virtual = bool(virtual)
+        #: colloids whose velocity an updater imposes (PulledColloid): infinitely heavy in the
+        #: implicit exchange
+        self.held = np.zeros(len(colloids.radius), dtype=bool)
+        #: no-slip rules: the virtual particles move with the colloid's midpoint velocity of
+        #: their exchange (:meth:`midpoint_exchange`); False: with its velocity before it
+        #: (explicit: the colloid runs hot, docs/colloids.md)
+        self.implicit_exchange = rule != "slip"
         self.dt = srd.dt
         self.bounces = 0
         self.pushed = 0
@@ -118,6 +141,8 @@ class ColloidSRDIntegrator(Integrator):
         self._seed = sim.seed
         self._density = sim.state.N * self.srd.a0**3 / box.volume / (
             1.0 - 4.0 / 3.0 * np.pi * float((col.radius**3).sum()) / box.volume)
+        #: virtual particles per a0^3 of the covered parts of cut cells
+        self._virtual_density = self._density * self.virtual_density_ratio
         if self.virtual:
             self.srd.virtual_source = self
         self._kT = self.srd.kT
@@ -159,7 +184,8 @@ class ColloidSRDIntegrator(Integrator):
         c = wrap_sheared(self._c0, L, delta)
         cells, sums, lever, frame = virtual_cells(
             c, self._v0, self._w0, col.radius, a0, np.asarray(shift, float),
-            np.array(grid.layers, dtype=np.int64), self._density, self._kT / self._srd_mass,
+            np.array(grid.layers, dtype=np.int64), self._virtual_density,
+            self._kT / self._srd_mass,
             rng.key(self._seed, timestep, rng.STREAM_VIRTUAL), 3, max_cells, delta, self._le_u)
         flat, used_sums, self._v_owner, self._v_lever, v_frame = compact_virtual(
             cells, sums, lever, frame)
@@ -177,7 +203,7 @@ class ColloidSRDIntegrator(Integrator):
         span = int(math.floor(2 * float(col.radius.max()) / a0)) + 2
         require(span**3 <= 1 << VIRTUAL_CELL_BITS, "colloids.radius", float(col.radius.max()),
                 f"must be < {(1 << VIRTUAL_CELL_BITS) ** (1 / 3) / 2 - 1:.0f} a0 with SRD+a")
-        slots = span**3 * (int(self._density) + 1)
+        slots = span**3 * (int(self._virtual_density) + 1)
         nc = len(col.radius)
         if self._vp_work is None or self._vp_work[0].shape != (nc, slots, 3):
             # (pos, vel, lever); every used slot is written each step, the rest never read
@@ -185,7 +211,8 @@ class ColloidSRDIntegrator(Integrator):
         pos, vel, lever = self._vp_work
         used = np.empty(nc, dtype=np.int64)
         virtual_particles(self._c0 % L, self._v0, self._w0, col.radius, a0,
-                          np.asarray(shift, float), L, self._density, self._kT / self._srd_mass,
+                          np.asarray(shift, float), L, self._virtual_density,
+                          self._kT / self._srd_mass,
                           rng.key(self._seed, timestep, rng.STREAM_VIRTUAL), pos, vel, lever,
                           used)
         assert (used >= 0).all(), "virtual-particle slots overflowed"
@@ -231,6 +258,20 @@ class ColloidSRDIntegrator(Integrator):
         take_virtual_impulse(col.velocities, col.angular_velocities, col.mass, col.inertia,
                              self._v_owner, self._v_lever, dp)
         return refund
+
+    def midpoint_exchange(self, data: np.ndarray, counts: np.ndarray, cells: np.ndarray,
+                          sums: np.ndarray, dp: np.ndarray, srd_mass: float) -> None:
+        """Let the virtual particles of the cut cells move with their colloid's midpoint
+        velocity of the exchange (:func:`nanorheo.srd._colloid_kernels.midpoint_virtual`),
+        in place: ``sums``, the cut cells' records in ``data`` and ``dp`` (K, 3), the
+        momentum per unit mass the real particles gained, recomputed from them."""
+        if len(cells) == 0:
+            return
+        col = self.colloids
+        first = np.searchsorted(self._v_owner, np.arange(len(col.radius) + 1))
+        midpoint_virtual(data, counts, cells, sums, dp, first, self._v_lever, col.mass,
+                         col.inertia, self.held, srd_mass)
+        virtual_impulse(data, cells, sums, dp)
 
     def advance(self, sim, timestep: int) -> None:
         col = self.colloids

@@ -99,8 +99,11 @@ class SRDIntegrator(Integrator):
         #: optional provider of virtual particles in cells cut by obstacles (colloids), with
         #: ``virtual_sums(timestep, shift, grid) -> (cells, sums)``, ``take_impulse(dp,
         #: has_real=None) -> refund | None`` (``has_real`` per cell when ``slip_exchange``:
-        #: the refund goes back to the cells' real particles), ``slip_exchange`` and
-        #: ``virtual_moment(dp)`` (their share of the collisional stress, Lees–Edwards); for
+        #: the refund goes back to the cells' real particles), ``slip_exchange``,
+        #: ``implicit_exchange`` with ``midpoint_exchange(data, counts, cells, sums, dp,
+        #: mass)`` (moves the virtual particles to the source's midpoint velocity and
+        #: recomputes dp) and ``virtual_moment(dp)`` (their share of the collisional stress,
+        #: Lees–Edwards); for
         #: SRD+a ``virtual_particles(timestep, shift, grid) -> (positions, velocities)``
         self.virtual_source = None
         #: x-momentum per unit mass given to the fluid by the top minus the bottom wall, folded
@@ -264,6 +267,9 @@ class SRDIntegrator(Integrator):
                 _kernels.shift_cells(self._data, v_cells, n_real, refund)
                 dp -= refund
             else:
+                if vsrc.implicit_exchange:
+                    vsrc.midpoint_exchange(self._data, self._counts, v_cells, v_sums, dp,
+                                           self._mass)
                 vsrc.take_impulse(self._mass * dp)
         if self.lees_edwards is not None and self.stress_every and \
                 self.collisions % self.stress_every == 0:

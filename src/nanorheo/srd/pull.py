@@ -20,7 +20,9 @@ class PulledColloid(Operation):
 
     ``impulse`` accumulates the momentum the fluid gave the colloid (the drag impulse,
     [mass length/time]) and ``relative`` the colloid velocity relative to the solvent mean
-    times the steps, both since the last :meth:`reset`; ``steps`` counts those steps.
+    times the steps, both since the last :meth:`reset`; ``steps`` counts those steps. The
+    integrator treats the colloid as infinitely heavy in translation (``held``), so its
+    virtual particles move with the imposed velocity.
     """
 
     name = "pull"
@@ -43,6 +45,7 @@ class PulledColloid(Operation):
         require(0 <= self.index < len(col.radius), "pull.index", self.index,
                 f"must be in 0..{len(col.radius) - 1}")
         col.velocities[self.index] = self.velocity
+        sim.operations.integrator.held[self.index] = True
 
     def act(self, sim, timestep: int) -> None:
         col = sim.operations.integrator.colloids

@@ -13,16 +13,17 @@ from nanorheo.simulation import Simulation
 from nanorheo.srd import SRDIntegrator, theory
 from nanorheo.srd.build import fluid_around
 from nanorheo.srd.colloids import Colloids, stokes_coefficient
-from nanorheo.srd.coupled import ColloidSRDIntegrator
+from nanorheo.srd.coupled import VIRTUAL_DENSITY_RATIO, ColloidSRDIntegrator
 
 
 def single_colloid(rule: str, L: int, radius: float, lam: float, seed: int, virtual: bool,
-                   threads: int | None, density: float = 5.0, angular_momentum: bool = False
+                   threads: int | None, density: float = 5.0, angular_momentum: bool = False,
+                   virtual_density_ratio: float = VIRTUAL_DENSITY_RATIO
                    ) -> tuple[Simulation, ColloidSRDIntegrator]:
     """One density-matched colloid at rest in the centre of an L^3 SRD box (a0 = 1, M =
     ``density``, mean free path ``lam``), no pair potential, one MD step per SRD step; the
     standard collision without thermostat, or SRD+a (``angular_momentum``) with the rescale
-    thermostat."""
+    thermostat; virtual particles at ``virtual_density_ratio`` x M."""
     box = Box(L, L, L)
     c = np.array([[L / 2.0] * 3])
     state = fluid_around(box, c, np.array([radius]), density, seed=seed)
@@ -31,7 +32,8 @@ def single_colloid(rule: str, L: int, radius: float, lam: float, seed: int, virt
     sim = Simulation(state, seed=seed, threads=threads)
     srd = SRDIntegrator(dt=lam, angular_momentum=angular_momentum,
                         thermostat="rescale" if angular_momentum else "none")
-    integ = ColloidSRDIntegrator(srd, col, None, md_steps=1, rule=rule, virtual=virtual)
+    integ = ColloidSRDIntegrator(srd, col, None, md_steps=1, rule=rule, virtual=virtual,
+                                 virtual_density_ratio=virtual_density_ratio)
     sim.operations.integrator = integ
     return sim, integ
 
@@ -39,13 +41,15 @@ def single_colloid(rule: str, L: int, radius: float, lam: float, seed: int, virt
 def one_colloid(rule: str = "no-slip", steps: int = 200_000, L: int = 16, radius: float = 2.0,
                 lam: float = 0.1, every: int = 10, seed: int = 1, virtual: bool = True,
                 t_fit: tuple[float, float] = (10.0, 50.0), threads: int | None = None,
-                angular_momentum: bool = False, eta: float | None = None) -> dict:
+                angular_momentum: bool = False, eta: float | None = None,
+                virtual_density_ratio: float = VIRTUAL_DENSITY_RATIO) -> dict:
     """D of one density-matched colloid from its MSD (10 blocks), the Yeh–Hummer
     infinite-box value, and kT/(6 pi eta R) (no-slip) or kT/(4 pi eta R) (slip) with eta from
     SRD kinetic theory, or ``eta`` if given (a measured solvent viscosity); box L^3 (a0 = 1),
     M = 5, mean free path ``lam``; SRD+a with ``angular_momentum``."""
     sim, integ = single_colloid(rule, L, radius, lam, seed, virtual, threads,
-                               angular_momentum=angular_momentum)
+                               angular_momentum=angular_momentum,
+                               virtual_density_ratio=virtual_density_ratio)
     col = integ.colloids
     sim.run(1000, progress=False)  # equilibrate the colloid's velocity
     frames = []
@@ -60,8 +64,8 @@ def one_colloid(rule: str = "no-slip", steps: int = 200_000, L: int = 16, radius
         5.0, lam, angular_momentum=angular_momentum).eta
     d_se = 1.0 / (stokes_coefficient(rule) * math.pi * eta * radius)
     d_inf = yeh_hummer(d, 1.0, eta, L)
-    return {"rule": rule, "virtual": virtual, "angular_momentum": angular_momentum, "L": L,
-            "radius": radius, "steps": steps,
+    return {"rule": rule, "virtual": virtual, "virtual_density_ratio": virtual_density_ratio,
+            "angular_momentum": angular_momentum, "L": L, "radius": radius, "steps": steps,
             "seed": seed, "D_pbc": d, "D_pbc_err": err, "D_inf": d_inf,
             "D_stokes_einstein": d_se, "ratio": d_inf / d_se, "ratio_err": err / d_se,
             "eta_theory": eta, "eta_source": eta_source, "bounces": integ.bounces,

@@ -17,6 +17,7 @@ import numpy as np
 from nanorheo.analysis.blocks import block_mean
 from nanorheo.srd import theory
 from nanorheo.srd.colloids import stokes_coefficient
+from nanorheo.srd.coupled import VIRTUAL_DENSITY_RATIO
 from nanorheo.srd.pull import PulledColloid
 from nanorheo.studies.diffusion import single_colloid
 
@@ -38,13 +39,14 @@ def pulled_colloid(rule: str = "no-slip", speed: float = 0.05, steps: int = 100_
                    L: int = 16, radius: float = 2.0, lam: float = 0.1, blocks: int = 10,
                    seed: int = 1, virtual: bool = True, equilibrate: int = 2000,
                    threads: int | None = None, density: float = 5.0,
-                   angular_momentum: bool = False, eta: float | None = None) -> dict:
+                   angular_momentum: bool = False, eta: float | None = None,
+                   virtual_density_ratio: float = VIRTUAL_DENSITY_RATIO) -> dict:
     """Mean drag on a density-matched colloid pulled along x at ``speed`` [a0/tau] in an
     L^3 box (a0 = 1, M = ``density``, mean free path ``lam``), with its block standard error,
     against :func:`periodic_drag` with eta from SRD kinetic theory, or ``eta`` if given (a
     measured solvent viscosity); SRD+a with ``angular_momentum``."""
     sim, integ = single_colloid(rule, L, radius, lam, seed, virtual, threads, density,
-                                angular_momentum)
+                                angular_momentum, virtual_density_ratio)
     pull = PulledColloid(0, (speed, 0.0, 0.0))
     sim.operations.updaters.append(pull)
     sim.run(equilibrate, progress=False)  # the flow around the colloid develops
@@ -63,8 +65,8 @@ def pulled_colloid(rule: str = "no-slip", speed: float = 0.05, steps: int = 100_
     eta = eta if eta is not None else theory.transport(
         density, lam, angular_momentum=angular_momentum).eta
     expected = periodic_drag(rule, eta, radius, L, u_rel)
-    return {"rule": rule, "virtual": virtual, "angular_momentum": angular_momentum, "L": L,
-            "radius": radius, "speed": speed,
+    return {"rule": rule, "virtual": virtual, "virtual_density_ratio": virtual_density_ratio,
+            "angular_momentum": angular_momentum, "L": L, "radius": radius, "speed": speed,
             "relative_speed": u_rel, "steps": steps, "seed": seed, "drag": f,
             "drag_err": f_err, "drag_theory": expected, "ratio": f / expected,
             "ratio_err": f_err / expected, "eta_theory": eta, "eta_source": eta_source,

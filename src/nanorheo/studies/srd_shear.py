@@ -132,7 +132,8 @@ def _colloid_integrator(config: Config, srd: SRDIntegrator,
         potential = PairPotential("wca-expand", rcut=2.0 * col.radius + reach,
                                   eps=col.epsilon * s.kT, sigma=col.range)
     return ColloidSRDIntegrator(srd, colloids, potential, md_steps=col.md_steps, rule=col.rule,
-                                inside=col.inside, virtual=col.virtual)
+                                inside=col.inside, virtual=col.virtual,
+                                virtual_density_ratio=col.virtual_density_ratio)
 
 
 def relative_viscosity_theory(phi: float) -> dict:

@@ -58,6 +58,26 @@ def fit_phi_c(phi: np.ndarray, eta_r: np.ndarray, err: np.ndarray) -> dict:
             "at_grid_edge": bool(best in (0, len(grid) - 1))}
 
 
+def fit_krieger_dougherty(phi: np.ndarray, eta_r: np.ndarray, err: np.ndarray) -> dict:
+    """Weighted least-squares Krieger–Dougherty with both phi_c and the intrinsic viscosity
+    [eta] free (scipy.optimize.curve_fit, absolute errors): their values, standard errors and
+    chi^2 per degree of freedom. [eta] below 2.5 means spheres that slip (a Navier-slip sphere
+    has [eta] = 2.5 (1 + 2b/R)/(1 + 5b/R))."""
+    from scipy.optimize import curve_fit
+
+    def model(p, phi_c, intrinsic):
+        return krieger_dougherty(p, phi_c, intrinsic)
+
+    lo = float(phi.max()) * (1 + 1e-6)
+    (pc, ie), cov = curve_fit(model, phi, eta_r, p0=[max(0.64, lo + 0.05), 2.5], sigma=err,
+                              absolute_sigma=True, bounds=([lo, 0.1], [5.0, 10.0]))
+    chi2 = float((((eta_r - model(phi, pc, ie)) / err) ** 2).sum())
+    e = np.sqrt(np.diag(cov))
+    return {"phi_c": float(pc), "phi_c_err": float(e[0]), "intrinsic_viscosity": float(ie),
+            "intrinsic_viscosity_err": float(e[1]),
+            "chi2_per_dof": chi2 / max(len(phi) - 2, 1)}
+
+
 def _viscosity_point(res: dict) -> dict:
     """The suspension figures of one :func:`nanorheo.studies.srd_shear.run` result: phi,
     colloids, eta/eta_s with its error, Einstein–Batchelor, wall time."""
@@ -87,6 +107,8 @@ def viscosity_vs_phi(phis, base: dict | None = None, production_steps: int | Non
     dilute = phi <= 0.1 + 1e-9
     dev = eta_r[dilute] / (1 + 2.5 * phi[dilute] + 6.2 * phi[dilute] ** 2) - 1
     result = {"points": rows, "krieger_dougherty_fit": fit_phi_c(phi, eta_r, err),
+              "krieger_dougherty_free_fit": fit_krieger_dougherty(phi, eta_r, err)
+              if len(phi) >= 3 else None,
               "einstein_batchelor_max_deviation_dilute":
                   float(np.abs(dev).max()) if dev.size else None}
     if out is not None:
