@@ -216,9 +216,9 @@ def test_virtual_particles_move_with_the_colloids_midpoint_velocity(held):
 
 def test_colloids_share_the_fluid_temperature_with_the_implicit_exchange():
     """Equipartition at the default virtual density: four free colloids' translational and
-    rotational kT within 5 % of the fluid's (20 000 steps, no thermostat; measured -2 % and
-    -1 % with 1 % errors). The explicit exchange at the same density runs the rotation ~15 %
-    hot (docs/colloids.md)."""
+    rotational kT within 6 % of the fluid's (20 000 steps, no thermostat; measured -3 % and
+    -1 %, statistical error ~1.2 %, so 6 % is ~3 sigma beyond a 2 % systematic). The
+    explicit exchange at the same density runs the rotation 11 % hot (docs/colloids.md)."""
     sim, col = _system(n_colloids=4, virtual_density_ratio=3.0)
     sim.run(500, progress=False)
     trans, rot, fluid = [], [], []
@@ -228,5 +228,5 @@ def test_colloids_share_the_fluid_temperature_with_the_implicit_exchange():
         rot.append((col.inertia[:, None] * col.angular_velocities**2).mean())
         fluid.append((sim.state.velocities**2).mean())
     kt_fluid = np.mean(fluid)
-    assert abs(np.mean(trans) / kt_fluid - 1) < 0.05, (np.mean(trans), kt_fluid)
-    assert abs(np.mean(rot) / kt_fluid - 1) < 0.05, (np.mean(rot), kt_fluid)
+    assert abs(np.mean(trans) / kt_fluid - 1) < 0.06, (np.mean(trans), kt_fluid)
+    assert abs(np.mean(rot) / kt_fluid - 1) < 0.06, (np.mean(rot), kt_fluid)

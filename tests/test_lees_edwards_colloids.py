@@ -170,7 +170,8 @@ def _sheared_suspension(rate=0.05, seed=1):
     st = State(box, x, v, species=[Species("srd")])
     mass = 5.0 * 4.0 / 3.0 * np.pi * R**3
     vcol = rg.normal(0, 0.05, (len(c), 3))
-    vcol[:2, 2] = [-0.1, 0.1]  # heading through z = 0 and z = Lz
+    vcol[:2, 2] = [-0.3, 0.3]  # heading through z = 0 and z = Lz (0.25 away; the friction
+    # stops them within ~0.5)
     col = Colloids(c, vcol, rg.normal(0, 0.05, (len(c), 3)), R, mass)
     sim = Simulation(st, seed=seed)
     pot = PairPotential("wca", rcut=2 ** (1 / 6) * 2 * R + 0.01, eps=1.0, sigma_add=0.0)
