@@ -47,8 +47,8 @@ from nanorheo.srd.colloids import RULES, BounceWork, Colloids, bounce_back
 from nanorheo.srd.integrator import SRDIntegrator
 from nanorheo.srd.lees_edwards import wrap_sheared
 
-#: the default virtual-particle density / M for colloids (docs/colloids.md, "Surface friction
-#: and the virtual density"; io.config.ColloidConfig repeats it), and the largest accepted
+#: the default virtual-particle density / M for colloids (docs/colloids.md, "Surface
+#: coupling"; io.config.ColloidConfig repeats it), and the largest accepted
 VIRTUAL_DENSITY_RATIO = 3.0
 MAX_VIRTUAL_DENSITY_RATIO = 20.0
 
@@ -66,12 +66,13 @@ class ColloidSRDIntegrator(Integrator):
     inside : what to do with SRD particles left inside a colloid: ``"push-out"``, ``"warn"``,
         ``"error"``.
     virtual : fill the parts of collision cells covered by colloids with virtual particles
-        moving with the colloid surface (at kT), M per full cell; their collision impulse goes
-        to the colloid.
+        moving with the colloid surface (at kT), ``virtual_density_ratio`` x M per full cell;
+        their collision impulse goes to the colloid.
     virtual_density_ratio : density of the virtual particles / the solvent's M (1: Lamura et
         al.'s M per full cell). Larger values couple the surface more strongly to the fluid;
         3 gives Stokes' drag within 10 % at R = 2 and 4 a0 (docs/colloids.md, "Surface
-        friction and the virtual density").
+        coupling"). It also sets the SRD+a point virtual particles, whose exchange stays
+        explicit (not measured at 3).
     """
 
     name = "integrator"
