@@ -28,7 +28,7 @@ from numba import njit, prange
 
 from nanorheo.core._kernels import min_image, sheared_image
 from nanorheo.core.rng import normal, normal_pair, uniform
-from nanorheo.srd._kernels import wrap_coordinate
+from nanorheo.srd._kernels import _minus_rotated, wrap_coordinate
 
 RULE_SLIP = 0
 RULE_NO_SLIP = 1
@@ -535,7 +535,8 @@ def virtual_cells(c_pos, vc, omega, radius, a0, shift, dims, density, kT_over_m,
 @njit(parallel=True, cache=True)
 def compact_virtual(cells, sums, lever, frame):
     """The used slots of :func:`virtual_cells` in (colloid, slot) order: flat cells (K,),
-    sums (K, 4), owning colloid (K,), lever (K, 3) and frame (K,)."""
+    sums (K, 4), owning colloid (K,), lever (K, 3), frame (K,) and the offsets first (nc + 1):
+    colloid j's slots are first[j] ... first[j + 1] - 1."""
     nc, ns = cells.shape
     first = np.zeros(nc + 1, dtype=np.int64)  # colloid j's slots go to first[j]...
     for j in prange(nc):
@@ -564,7 +565,7 @@ def compact_virtual(cells, sums, lever, frame):
                     out_lever[k, d] = lever[j, q, d]
                 out_frame[k] = frame[j, q]
                 k += 1
-    return out_cells, out_sums, owner, out_lever, out_frame
+    return out_cells, out_sums, owner, out_lever, out_frame, first
 
 
 @njit(cache=True)
@@ -730,21 +731,19 @@ def midpoint_virtual(data, counts, cells, sums, dp, first, lever, mass, inertia,
         for k in range(first[j], first[j + 1]):
             rx, ry, rz = lever[k, 0], lever[k, 1], lever[k, 2]
             nv = sums[k, 3]
-            sums[k, 0] += nv * (x[0] + x[4] * rz - x[5] * ry)
-            sums[k, 1] += nv * (x[1] + x[5] * rx - x[3] * rz)
-            sums[k, 2] += nv * (x[2] + x[3] * ry - x[4] * rx)
-            # the shift of this slot's virtual momentum, to be taken into its cell's record
+            # the shift of this slot's virtual momentum (kept in dp for its cell's record)
             dp[k, 0] = nv * (x[0] + x[4] * rz - x[5] * ry)
             dp[k, 1] = nv * (x[1] + x[5] * rx - x[3] * rz)
             dp[k, 2] = nv * (x[2] + x[3] * ry - x[4] * rx)
-    # the cut cells' means follow (serial: a cell may be listed by two colloids)
+            for d in range(3):
+                sums[k, d] += dp[k, d]
+    # the cut cells' means follow, t += (1 - f R) dP / n (serial: a cell may be listed by two
+    # colloids)
     for k in range(cells.shape[0]):
         c = cells[k]
         inv_n = 1.0 / counts[c]
-        d0, d1, d2 = dp[k, 0] * inv_n, dp[k, 1] * inv_n, dp[k, 2] * inv_n
-        r0 = data[c, 3] * d0 + data[c, 4] * d1 + data[c, 5] * d2
-        r1 = data[c, 6] * d0 + data[c, 7] * d1 + data[c, 8] * d2
-        r2 = data[c, 9] * d0 + data[c, 10] * d1 + data[c, 11] * d2
-        data[c, 0] += d0 - r0
-        data[c, 1] += d1 - r1
-        data[c, 2] += d2 - r2
+        t0, t1, t2 = _minus_rotated(data, c, dp[k, 0] * inv_n, dp[k, 1] * inv_n,
+                                    dp[k, 2] * inv_n)
+        data[c, 0] += t0
+        data[c, 1] += t1
+        data[c, 2] += t2

@@ -188,8 +188,8 @@ class ColloidSRDIntegrator(Integrator):
             np.array(grid.layers, dtype=np.int64), self._virtual_density,
             self._kT / self._srd_mass,
             rng.key(self._seed, timestep, rng.STREAM_VIRTUAL), 3, max_cells, delta, self._le_u)
-        flat, used_sums, self._v_owner, self._v_lever, v_frame = compact_virtual(
-            cells, sums, lever, frame)
+        flat, used_sums, self._v_owner, self._v_lever, v_frame, self._v_first = \
+            compact_virtual(cells, sums, lever, frame)
         # the z of each cut cell's colloid (image) in the frame of the cell's particles
         self._v_z = c[self._v_owner, 2] + v_frame * L[2]
         return flat, used_sums
@@ -269,8 +269,7 @@ class ColloidSRDIntegrator(Integrator):
         if len(cells) == 0:
             return
         col = self.colloids
-        first = np.searchsorted(self._v_owner, np.arange(len(col.radius) + 1))
-        midpoint_virtual(data, counts, cells, sums, dp, first, self._v_lever, col.mass,
+        midpoint_virtual(data, counts, cells, sums, dp, self._v_first, self._v_lever, col.mass,
                          col.inertia, self.held, srd_mass)
         virtual_impulse(data, cells, sums, dp)
 

@@ -38,6 +38,17 @@ def single_colloid(rule: str, L: int, radius: float, lam: float, seed: int, virt
     return sim, integ
 
 
+def reference_eta(eta: float | None, density: float, lam: float, angular_momentum: bool
+                  ) -> tuple[float, str]:
+    """The solvent viscosity a one-colloid result is compared with, and its source: ``eta``
+    if given (a measured value), else SRD kinetic theory at M = ``density``, mean free path
+    ``lam`` (SRD+a with ``angular_momentum``)."""
+    if eta is not None:
+        return eta, "given (measured)"
+    return theory.transport(density, lam, angular_momentum=angular_momentum).eta, \
+        "SRD kinetic theory"
+
+
 def one_colloid(rule: str = "no-slip", steps: int = 200_000, L: int = 16, radius: float = 2.0,
                 lam: float = 0.1, every: int = 10, seed: int = 1, virtual: bool = True,
                 t_fit: tuple[float, float] = (10.0, 50.0), threads: int | None = None,
@@ -59,9 +70,7 @@ def one_colloid(rule: str = "no-slip", steps: int = 200_000, L: int = 16, radius
         frames.append(col.positions.copy())
     wall = time.perf_counter() - t0
     d, err = diffusion(np.array(frames), every * lam, t_min=t_fit[0], t_max=t_fit[1], blocks=10)
-    eta_source = "given (measured)" if eta is not None else "SRD kinetic theory"
-    eta = eta if eta is not None else theory.transport(
-        5.0, lam, angular_momentum=angular_momentum).eta
+    eta, eta_source = reference_eta(eta, 5.0, lam, angular_momentum)
     d_se = 1.0 / (stokes_coefficient(rule) * math.pi * eta * radius)
     d_inf = yeh_hummer(d, 1.0, eta, L)
     return {"rule": rule, "virtual": virtual, "virtual_density_ratio": virtual_density_ratio,

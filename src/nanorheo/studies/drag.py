@@ -15,11 +15,10 @@ import time
 import numpy as np
 
 from nanorheo.analysis.blocks import block_mean
-from nanorheo.srd import theory
 from nanorheo.srd.colloids import stokes_coefficient
 from nanorheo.srd.coupled import VIRTUAL_DENSITY_RATIO
 from nanorheo.srd.pull import PulledColloid
-from nanorheo.studies.diffusion import single_colloid
+from nanorheo.studies.diffusion import reference_eta, single_colloid
 
 HASIMOTO = (2.8373, 4.19, 27.4)
 
@@ -61,9 +60,7 @@ def pulled_colloid(rule: str = "no-slip", speed: float = 0.05, steps: int = 100_
     wall = time.perf_counter() - t0
     f, f_err = block_mean(np.array(drag))
     u_rel = float(np.mean(rel))
-    eta_source = "given (measured)" if eta is not None else "SRD kinetic theory"
-    eta = eta if eta is not None else theory.transport(
-        density, lam, angular_momentum=angular_momentum).eta
+    eta, eta_source = reference_eta(eta, density, lam, angular_momentum)
     expected = periodic_drag(rule, eta, radius, L, u_rel)
     return {"rule": rule, "virtual": virtual, "virtual_density_ratio": virtual_density_ratio,
             "angular_momentum": angular_momentum, "L": L, "radius": radius, "speed": speed,
