@@ -49,8 +49,8 @@ def _collision(rule, thermostat=K.THERMO_NONE, density=5.0, seed=4, kT=1.0):
     mom = np.empty((grid.ncells, A.MOMENT_COLS))
     rec = np.empty((grid.ncells, A.RECORD_COLS))
     vn = v.copy()
-    A.collide(x, vn, cell, 1 / a0, (ox, oy, oz), a0, key, rule, np.cos(a), np.sin(a), thermostat,
-              kT, mom, rec)
+    A.collide(x, vn, cell, 1 / a0, (ox, oy, oz), a0, key, rng.key(seed, 7, rng.STREAM_THERMOSTAT),
+              rule, np.cos(a), np.sin(a), thermostat, kT, mom, rec)
     return x, v, vn, cell, grid.ncells, shift, a0, R
 
 
@@ -75,7 +75,7 @@ def _per_cell_p_and_l(x, v, cell, ncells, shift, a0):
     return p, lam
 
 
-@pytest.mark.parametrize("thermostat", [K.THERMO_NONE, K.THERMO_RESCALE])
+@pytest.mark.parametrize("thermostat", [K.THERMO_NONE, K.THERMO_RESCALE, K.THERMO_MBS])
 @pytest.mark.parametrize("rule", RULES.values())
 def test_each_cell_keeps_momentum_and_angular_momentum(rule, thermostat):
     x, v, vn, cell, ncells, shift, a0, _ = _collision(rule, thermostat)
@@ -148,7 +148,37 @@ def test_unsupported_combinations_are_refused():
     with pytest.raises(ConfigError, match="srd.angular_momentum"):
         SRDIntegrator(dt=0.1, walls=Walls(), angular_momentum=True)
     with pytest.raises(ConfigError, match="srd.thermostat"):
-        SRDIntegrator(dt=0.1, thermostat="mbs", angular_momentum=True)
+        SRDIntegrator(dt=0.1, thermostat="profile", angular_momentum=True)
+
+
+def _kurtosis_after(thermostat, steps=600, samples=12, every=50):
+    """<w^4>/<w^2>^2 of the velocity components of an SRD+a fluid at lambda = 0.1 (6^3 cells,
+    M = 5), sampled every ``every`` steps after ``steps``; and the mean kT."""
+    st = random_fluid(Box(6.0, 6.0, 6.0), 5.0, a0=1.0, seed=3, kT=1.0)
+    sim = Simulation(st, seed=7)
+    sim.operations.integrator = SRDIntegrator(dt=0.1, thermostat=thermostat,
+                                              angular_momentum=True)
+    sim.run(steps, progress=False)
+    m2 = m4 = 0.0
+    for _ in range(samples):
+        sim.run(every, progress=False)
+        w = st.velocities - st.velocities.mean(axis=0)
+        m2 += (w**2).mean() / samples
+        m4 += (w**4).mean() / samples
+    return m4 / m2**2, m2
+
+
+def test_mbs_keeps_srda_velocities_maxwellian():
+    # Rescaling each cell to its mean internal energy makes the velocities sub-Gaussian at small
+    # lambda (kurtosis ~2.75 here; a slip colloid then runs ~10 % cold, docs/srd.md); drawing
+    # that energy from Gamma(dof/2) kT keeps them Maxwellian (kurtosis 3). Standard error of
+    # the kurtosis of ~39 000 components: sqrt(24/N) ~ 0.025 if independent; 0.1 allows for
+    # the correlation between samples.
+    k_mbs, kT = _kurtosis_after("mbs")
+    assert k_mbs == pytest.approx(3.0, abs=0.1)
+    assert kT == pytest.approx(1.0, abs=0.03)
+    k_rescale, _ = _kurtosis_after("rescale")
+    assert k_rescale < 2.85  # the test can fail: rescaling is measurably not Maxwellian
 
 
 def _suspension(angular, seed=1, virtual=False):

@@ -106,8 +106,9 @@ def test_unknown_keys_rejected(data, field):
      "srd.collision_period = 2: must be 1 with shear.method = 'lees-edwards'"),
     ({"colloids": {}, "srd": {"collision_period": 2}},
      "srd.collision_period = 2: must be 1 with colloids"),
-    ({"srd": {"angular_momentum": True, "thermostat": "mbs"}},
-     "srd.thermostat = 'mbs': must be 'none' or 'rescale' with srd.angular_momentum = true"),
+    ({"srd": {"angular_momentum": True, "thermostat": "profile"}},
+     "srd.thermostat = 'profile': must be 'none', 'mbs' or 'rescale' with "
+     "srd.angular_momentum = true"),
     ({"srd": {"angular_momentum": True}, "shear": {"method": "couette"}},
      "shear.method = 'couette': must be 'muller-plathe' or 'none' with srd.angular_momentum"),
 ])

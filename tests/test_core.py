@@ -95,7 +95,7 @@ def test_rng_gamma_moments():
             out[i] = rng.gamma(key, i, 0, shape)
         return out
 
-    for shape in (1.5, 6.0, 30.0):
+    for shape in (0.5, 1.5, 6.0, 30.0):  # 0.5: the SRD+a pair cell
         x = draws(shape, 100_000)
         assert stats.kstest(x, "gamma", args=(shape,)).pvalue > 1e-4
 

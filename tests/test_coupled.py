@@ -1,5 +1,7 @@
 """The coupled SRD–colloid integrator: conservation, input rules, restart."""
 
+import warnings
+
 import numpy as np
 import pytest
 
@@ -70,6 +72,27 @@ def test_slip_virtual_particles_need_the_standard_collision():
     with pytest.raises(ConfigError, match="colloids.virtual = True: must be false for slip"):
         ColloidSRDIntegrator(srd, col, None, rule="slip", virtual=True)
     ColloidSRDIntegrator(srd, col, None, rule="slip", virtual=False)  # allowed
+
+
+def test_srda_rescale_thermostat_with_colloids_warns():
+    """Rescaling SRD+a cells at lambda < 0.5 cools colloids (docs/srd.md): the run says so."""
+    from nanorheo.srd.build import fluid_around
+
+    box = Box(8.0, 8.0, 8.0)
+    c = np.array([[4.0, 4.0, 4.0]])
+    for thermostat, warns in (("rescale", True), ("mbs", False)):
+        sim = Simulation(fluid_around(box, c, np.array([2.0]), 5.0, seed=1), seed=1)
+        col = Colloids(c, np.zeros((1, 3)), np.zeros((1, 3)), 2.0, 167.0)
+        srd = SRDIntegrator(dt=0.1, angular_momentum=True, thermostat=thermostat)
+        sim.operations.integrator = ColloidSRDIntegrator(srd, col, None, rule="slip",
+                                                         virtual=False)
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            sim.run(1, progress=False)
+        said = [str(w.message) for w in caught if "srd.thermostat = 'rescale'" in str(w.message)]
+        assert bool(said) == warns, said
+        if warns:
+            assert "srd.mean_free_path = 0.1 < 0.5" in said[0]
 
 
 def test_slip_conserves_kinetic_energy():

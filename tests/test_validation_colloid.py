@@ -14,11 +14,13 @@ SLOW = ["diffusion-no-slip", "diffusion-slip", "drag-no-slip", "drag-slip", "dra
 NOT_MET = {
     "angular-momentum-no-slip": "default SRD collision does not conserve L (dL/L ~ 1e-2); SRD+a: "
                                 "tests/test_angular_momentum.py",
-    "diffusion-slip": "standard collision: slip D/D_SE = 1.228 +- 0.041 (the collision does not "
+    "diffusion-slip": "standard collision: slip D/D_SE = 1.247 +- 0.063 (the collision does not "
                       "keep angular momentum; SRD+a: diffusion-slip-srda)",
     "drag-slip": "standard collision: 0.741 +- 0.028 of slip Stokes",
-    "drag-slip-srda": "SRD+a: 0.898 +- 0.054 of slip Stokes (measured eta_s), 0.880 +- 0.030 at "
-                      "160 000 steps: the surface friction in series (R = 4 a0: 0.911)",
+    "diffusion-slip-srda": "SRD+a (mbs): 1.128 +- 0.041 of kT/(4 pi eta_s R): the slip friction "
+                           "is 0.87-0.89 of Stokes' at R = 2 a0, as the drag says",
+    "drag-slip-srda": "SRD+a (mbs): 0.899 +- 0.026 of slip Stokes (measured eta_s; seed 2: "
+                      "0.838 +- 0.027); R = 4 a0: 0.908",
 }
 
 

@@ -78,7 +78,7 @@ def normal_pair(key, index, draw):
 
 
 @njit(cache=True)
-def gamma(key, index, first_draw, shape):
+def _gamma_at_least_one(key, index, first_draw, shape):
     """Gamma(shape, 1) deviate for shape >= 1 (Marsaglia & Tsang, ACM TOMS 26, 363 (2000)).
 
     Uses draws ``first_draw, first_draw + 1, ...``: at most 64 tries, each two normals' worth.
@@ -97,6 +97,20 @@ def gamma(key, index, first_draw, shape):
         if math.log(u + 1e-300) < 0.5 * x * x + d - d * v + d * math.log(v):
             return d * v
     return d  # practically unreachable (acceptance rate > 95 %)
+
+
+@njit(cache=True)
+def gamma(key, index, first_draw, shape):
+    """Gamma(shape, 1) deviate for shape > 0 (Marsaglia & Tsang, ACM TOMS 26, 363 (2000));
+    shape < 1 as Gamma(shape + 1) U^(1/shape), their section 6, with U from a draw of its own.
+
+    Uses draws ``first_draw, first_draw + 1, ...`` (at most 64 tries, each two normals' worth)
+    and, for shape < 1, the uniform draw 2^31 + ``first_draw``.
+    """
+    if shape < 1.0:
+        u = 1.0 - uniform(key, index, (1 << 31) + first_draw)  # (0, 1]
+        return _gamma_at_least_one(key, index, first_draw, shape + 1.0) * u ** (1.0 / shape)
+    return _gamma_at_least_one(key, index, first_draw, shape)
 
 
 @njit(cache=True)

@@ -52,7 +52,7 @@ class SRDConfig(_Section):
     collision_period: int = Field(1, ge=1, le=1000, description="streaming steps per collision")
     sort_every: int = Field(20, ge=0, le=10**6, description="collisions between sorts (0: never)")
     angular_momentum: bool = Field(False, description="angular-momentum-conserving collision "
-                                   "(SRD+a): periodic boxes, thermostat none or rescale")
+                                   "(SRD+a): periodic boxes, thermostat none, mbs or rescale")
 
     @model_validator(mode="after")
     def _rules(self):
@@ -61,9 +61,10 @@ class SRDConfig(_Section):
         if not self.shift and self.mean_free_path < 0.5:
             raise ConfigError("srd.shift", self.shift,
                               "must be true when srd.mean_free_path < 0.5 (Galilean invariance)")
-        if self.angular_momentum and self.thermostat not in ("none", "rescale"):
+        if self.angular_momentum and self.thermostat not in ("none", "mbs", "rescale"):
             raise ConfigError("srd.thermostat", self.thermostat,
-                              "must be 'none' or 'rescale' with srd.angular_momentum = true")
+                              "must be 'none', 'mbs' or 'rescale' with "
+                              "srd.angular_momentum = true")
         return self
 
 

@@ -24,7 +24,8 @@ import math
 
 from numba import njit, prange
 
-from nanorheo.srd._kernels import THERMO_NONE, rotation_matrix
+from nanorheo.core.rng import gamma
+from nanorheo.srd._kernels import THERMO_NONE, THERMO_RESCALE, rotation_matrix
 
 #: columns of the per-cell moments (per unit mass): 0 count, 1-3 sum v, 4-6 sum r,
 #: 7-12 sum r r^T (xx, yy, zz, xy, xz, yz), 13-21 sum r_a v_b (row-major a, b), 22 sum |v|^2
@@ -116,14 +117,17 @@ def _pinv_apply(n, sxx, syy, szz, sxy, sxz, syz, b0, b1, b2):
 
 
 @njit(parallel=True, cache=True)
-def cell_records(mom, key_rot, rule, cos_a, sin_a, thermostat, kT_over_m, rec):
+def cell_records(mom, key_rot, key_thermo, rule, cos_a, sin_a, thermostat, kT_over_m, rec):
     """Per cell, the record (u, f R, Omega, r_cm) of :data:`RECORD_COLS` from the moments.
 
-    Thermostat (THERMO_RESCALE): the velocities relative to the cell's rigid motion
-    u + Omega_c x (r - r_cm), Omega_c = I^+ L, are scaled to the kinetic energy
-    (dof/2) kT/m with dof = 3n - 6 (n = 2: 1), which keeps momentum and angular momentum;
-    that is R <- f R and Omega <- Omega_c + f (Omega - Omega_c). Their energy after the bare
-    collision is (1/2)(sum |v - u|^2 - L_R . I^+ L_R).
+    Thermostat: the velocities relative to the cell's rigid motion u + Omega_c x (r - r_cm),
+    Omega_c = I^+ L, are scaled to a kinetic energy E_t, which keeps momentum and angular
+    momentum; that is R <- f R and Omega <- Omega_c + f (Omega - Omega_c). Their energy after
+    the bare collision is (1/2)(sum |v - u|^2 - L_R . I^+ L_R). With dof = 3n - 6 (n = 2: 1):
+    THERMO_RESCALE sets E_t = (dof/2) kT/m; THERMO_MBS draws it from Gamma(dof/2) kT/m (random
+    numbers from ``key_thermo``), the canonical law of that energy, so the velocities stay
+    Maxwellian at small mean free paths (Huang, Varghese, Gompper & Winkler, PRE 91, 013310
+    (2015)), where rescaling to the mean does not.
     """
     for c in prange(mom.shape[0]):
         r = rec[c]
@@ -170,7 +174,9 @@ def cell_records(mom, key_rot, rule, cos_a, sin_a, thermostat, kT_over_m, rec):
                            - (lr0 * h0 + lr1 * h1 + lr2 * h2))
             dof = 1.0 if n == 2 else 3.0 * n - 6.0
             if e_int > 0.0:
-                f = math.sqrt(0.5 * dof * kT_over_m / e_int)
+                target = 0.5 * dof if thermostat == THERMO_RESCALE else \
+                    gamma(key_thermo, c, 0, 0.5 * dof)
+                f = math.sqrt(target * kT_over_m / e_int)
                 w0 = g0 + f * (w0 - g0)
                 w1 = g1 + f * (w1 - g1)
                 w2 = g2 + f * (w2 - g2)
@@ -196,8 +202,8 @@ def apply_records(x, v, cell, inv_a0, ox, oy, oz, a0, rec):
         v[i, 2] = r[2] + (r[9] * w0 + r[10] * w1 + r[11] * w2) + (o0 * d1 - o1 * d0)
 
 
-def collide(x, v, cell, inv_a0, offsets, a0, key_rot, rule, cos_a, sin_a, thermostat,
-            kT_over_m, mom, rec, virtual=None):
+def collide(x, v, cell, inv_a0, offsets, a0, key_rot, key_thermo, rule, cos_a, sin_a,
+            thermostat, kT_over_m, mom, rec, virtual=None):
     """One SRD+a collision of every cell in place (the three passes). ``virtual``: optional
     (positions, velocities, cells) of virtual particles, which join the cells holding real
     particles and whose velocities are updated in place like theirs."""
@@ -206,7 +212,7 @@ def collide(x, v, cell, inv_a0, offsets, a0, key_rot, rule, cos_a, sin_a, thermo
     cell_moments(x, v, cell, inv_a0, ox, oy, oz, a0, mom, False)
     if virtual is not None:
         cell_moments(*virtual, inv_a0, ox, oy, oz, a0, mom, True)
-    cell_records(mom, key_rot, rule, cos_a, sin_a, thermostat, kT_over_m, rec)
+    cell_records(mom, key_rot, key_thermo, rule, cos_a, sin_a, thermostat, kT_over_m, rec)
     apply_records(x, v, cell, inv_a0, ox, oy, oz, a0, rec)
     if virtual is not None:
         apply_records(*virtual, inv_a0, ox, oy, oz, a0, rec)

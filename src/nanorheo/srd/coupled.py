@@ -126,11 +126,18 @@ class ColloidSRDIntegrator(Integrator):
         col = self.colloids
         if self.rule == "slip" and not self.srd.angular_momentum:
             warnings.warn("slip colloids with the standard collision: their friction comes out "
-                          "25-40 % low at R = 2 a0 (the collision does not keep angular momentum; "
+                          "20-26 % low at R = 2 a0 (the collision does not keep angular momentum; "
                           "Theers et al., PRE 93, 032604 (2016)); with srd.angular_momentum = "
-                          "true and colloids.virtual = false, D is within 10 % of kT/(4 pi eta_s "
-                          "R) and the drag 12 % low (docs/colloids.md)",
+                          "true, srd.thermostat = 'mbs' and colloids.virtual = false it is "
+                          "11-13 % low at R = 2 a0 and 9 % at 4 a0 (docs/colloids.md)",
                           stacklevel=2)
+        srd = self.srd
+        lam = srd.dt * (srd.kT / sim.state.species[0].mass) ** 0.5 / srd.a0
+        if srd.angular_momentum and srd.thermostat == "rescale" and lam < 0.5:
+            warnings.warn(f"srd.thermostat = 'rescale' with srd.angular_momentum at "
+                          f"srd.mean_free_path = {lam:g} < 0.5: the velocities are not "
+                          "Maxwellian there and colloids run cold (a slip colloid 10 % at 0.1); "
+                          "use 'mbs' (docs/srd.md)", stacklevel=2)
         if float(col.radius.min()) < self.srd.a0:
             warnings.warn(f"colloid radius {col.radius.min():g} < a0 = {self.srd.a0:g}: the "
                           "hydrodynamics of a colloid smaller than a collision cell is not "

@@ -52,8 +52,9 @@ class SRDIntegrator(Integrator):
         every 10th (docs/colloids.md).
     angular_momentum : the angular-momentum-conserving collision (SRD+a,
         :mod:`nanorheo.srd._angular_kernels`): each cell keeps its angular momentum as well;
-        periodic boxes only (no walls, no Lees–Edwards), thermostat ``"none"`` or ``"rescale"``
-        (of the velocities relative to the cell's rigid motion).
+        periodic boxes only (no walls, no Lees–Edwards), thermostat ``"none"``, ``"mbs"`` or
+        ``"rescale"`` (of the velocities relative to the cell's rigid motion; ``"mbs"`` keeps
+        them Maxwellian, ``"rescale"`` does not at small lambda: docs/srd.md).
     """
 
     def __init__(self, dt: float, a0: float = 1.0, rule: str = "random-axis",
@@ -89,8 +90,8 @@ class SRDIntegrator(Integrator):
         if self.angular_momentum:
             require(walls is None and lees_edwards is None, "srd.angular_momentum", True,
                     "needs a periodic box (no walls, no Lees–Edwards shear)")
-            require(thermostat in ("none", "rescale"), "srd.thermostat", thermostat,
-                    "must be 'none' or 'rescale' with srd.angular_momentum")
+            require(thermostat in ("none", "mbs", "rescale"), "srd.thermostat", thermostat,
+                    "must be 'none', 'mbs' or 'rescale' with srd.angular_momentum")
         #: sum of the collisional momentum flux Pi_xz [m/(a0 tau^2)] over ``stress_samples``
         #: sampled collisions (Lees–Edwards)
         self.stress_sum = 0.0
@@ -332,7 +333,8 @@ class SRDIntegrator(Integrator):
             virtual, v_before = (xv, vv, cv), vv.copy()
         _angular_kernels.collide(
             st.positions, st.velocities, self._cell, inv_a0, offsets, self.a0,
-            rng.key(self._seed, timestep, rng.STREAM_ROTATION), self._rule, self._cos_a,
+            rng.key(self._seed, timestep, rng.STREAM_ROTATION),
+            rng.key(self._seed, timestep, rng.STREAM_THERMOSTAT), self._rule, self._cos_a,
             self._sin_a, self._thermo, self.kT / self._mass, self._moments, self._records,
             virtual)
         if vsrc is not None:  # the colloids gain what their virtual particles gained

@@ -15,6 +15,11 @@ from nanorheo.srd.build import fluid_around
 from nanorheo.srd.colloids import Colloids, stokes_coefficient
 from nanorheo.srd.coupled import VIRTUAL_DENSITY_RATIO, ColloidSRDIntegrator
 
+#: the cell thermostat of SRD+a runs (SRD+a does not keep energy): Maxwell–Boltzmann scaling,
+#: which keeps the velocities Maxwellian; rescaling to the mean made a slip colloid run ~10 %
+#: cold at lambda = 0.1 (docs/colloids.md)
+SRDA_THERMOSTAT = "mbs"
+
 
 def single_colloid(rule: str, L: int, radius: float, lam: float, seed: int, virtual: bool,
                    threads: int | None, density: float = 5.0, angular_momentum: bool = False,
@@ -22,8 +27,8 @@ def single_colloid(rule: str, L: int, radius: float, lam: float, seed: int, virt
                    ) -> tuple[Simulation, ColloidSRDIntegrator]:
     """One density-matched colloid at rest in the centre of an L^3 SRD box (a0 = 1, M =
     ``density``, mean free path ``lam``), no pair potential, one MD step per SRD step; the
-    standard collision without thermostat, or SRD+a (``angular_momentum``) with the rescale
-    thermostat; virtual particles at ``virtual_density_ratio`` x M."""
+    standard collision without thermostat, or SRD+a (``angular_momentum``) with the
+    :data:`SRDA_THERMOSTAT`; virtual particles at ``virtual_density_ratio`` x M."""
     box = Box(L, L, L)
     c = np.array([[L / 2.0] * 3])
     state = fluid_around(box, c, np.array([radius]), density, seed=seed)
@@ -31,11 +36,17 @@ def single_colloid(rule: str, L: int, radius: float, lam: float, seed: int, virt
     col = Colloids(c, np.zeros((1, 3)), np.zeros((1, 3)), radius, mass)
     sim = Simulation(state, seed=seed, threads=threads)
     srd = SRDIntegrator(dt=lam, angular_momentum=angular_momentum,
-                        thermostat="rescale" if angular_momentum else "none")
+                        thermostat=SRDA_THERMOSTAT if angular_momentum else "none")
     integ = ColloidSRDIntegrator(srd, col, None, md_steps=1, rule=rule, virtual=virtual,
                                  virtual_density_ratio=virtual_density_ratio)
     sim.operations.integrator = integ
     return sim, integ
+
+
+def box_relaxation_time(eta: float, density: float, L: float) -> float:
+    """L^2 / (4 pi^2 nu) [tau], nu = eta/density: the decay time of the slowest shear mode of
+    a periodic box of edge L (a0 = m = kT = 1 units)."""
+    return L * L * density / (4.0 * math.pi**2 * eta)
 
 
 def reference_eta(eta: float | None, density: float, lam: float, angular_momentum: bool
@@ -51,13 +62,18 @@ def reference_eta(eta: float | None, density: float, lam: float, angular_momentu
 
 def one_colloid(rule: str = "no-slip", steps: int = 200_000, L: int = 16, radius: float = 2.0,
                 lam: float = 0.1, every: int = 10, seed: int = 1, virtual: bool = True,
-                t_fit: tuple[float, float] = (10.0, 50.0), threads: int | None = None,
+                t_fit: tuple[float, float] | None = None, threads: int | None = None,
                 angular_momentum: bool = False, eta: float | None = None,
                 virtual_density_ratio: float = VIRTUAL_DENSITY_RATIO) -> dict:
     """D of one density-matched colloid from its MSD (10 blocks), the Yeh–Hummer
     infinite-box value, and kT/(6 pi eta R) (no-slip) or kT/(4 pi eta R) (slip) with eta from
     SRD kinetic theory, or ``eta`` if given (a measured solvent viscosity); box L^3 (a0 = 1),
-    M = 5, mean free path ``lam``; SRD+a with ``angular_momentum``."""
+    M = 5, mean free path ``lam``; SRD+a with ``angular_momentum``.
+
+    The MSD is fitted over ``t_fit`` [tau], by default 2–6 x :func:`box_relaxation_time`: the
+    Yeh–Hummer correction is that of the long-time D in the periodic box, which the MSD slope
+    reaches only once the box's shear modes have relaxed (at 10–50 tau it read 8 % low for slip
+    SRD+a, 3–5 % for the standard collision; docs/colloids.md)."""
     sim, integ = single_colloid(rule, L, radius, lam, seed, virtual, threads,
                                angular_momentum=angular_momentum,
                                virtual_density_ratio=virtual_density_ratio)
@@ -69,13 +85,16 @@ def one_colloid(rule: str = "no-slip", steps: int = 200_000, L: int = 16, radius
         sim.run(every, progress=False)
         frames.append(col.positions.copy())
     wall = time.perf_counter() - t0
-    d, err = diffusion(np.array(frames), every * lam, t_min=t_fit[0], t_max=t_fit[1], blocks=10)
     eta, eta_source = reference_eta(eta, 5.0, lam, angular_momentum)
+    if t_fit is None:
+        t_box = box_relaxation_time(eta, 5.0, L)
+        t_fit = (2.0 * t_box, 6.0 * t_box)
+    d, err = diffusion(np.array(frames), every * lam, t_min=t_fit[0], t_max=t_fit[1], blocks=10)
     d_se = 1.0 / (stokes_coefficient(rule) * math.pi * eta * radius)
     d_inf = yeh_hummer(d, 1.0, eta, L)
     return {"rule": rule, "virtual": virtual, "virtual_density_ratio": virtual_density_ratio,
             "angular_momentum": angular_momentum, "L": L, "radius": radius, "steps": steps,
-            "seed": seed, "D_pbc": d, "D_pbc_err": err, "D_inf": d_inf,
+            "seed": seed, "t_fit": list(t_fit), "D_pbc": d, "D_pbc_err": err, "D_inf": d_inf,
             "D_stokes_einstein": d_se, "ratio": d_inf / d_se, "ratio_err": err / d_se,
             "eta_theory": eta, "eta_source": eta_source, "bounces": integ.bounces,
             "pushed": integ.pushed, "wall_s": wall}

@@ -16,6 +16,7 @@ from nanorheo.core.errors import ConfigError
 from nanorheo.io import config as cfg
 from nanorheo.simulation import set_threads
 from nanorheo.studies import srd_shear
+from nanorheo.studies.diffusion import SRDA_THERMOSTAT
 from nanorheo.studies.validate_srd import Check, _merge, run_checks
 
 #: a small suspension at rest: 12^3 cells, 6 colloids of radius 2 (phi = 0.12)
@@ -103,12 +104,12 @@ def drag(rule: str, steps: int = 60_000, threads: int | None = None, radius: flo
                  r)
 
 
-#: the SRD+a solvent of the slip checks, by itself: lambda = 0.1, M = 5, rescale thermostat, as
-#: the colloid runs; Müller-Plathe in 10 x 10 x 20 cells at a shear rate ~0.08 / tau (~1 min on
-#: one core)
+#: the SRD+a solvent of the slip checks, by itself: lambda = 0.1, M = 5, the thermostat of the
+#: colloid runs (:data:`nanorheo.studies.diffusion.SRDA_THERMOSTAT`); Müller-Plathe in
+#: 10 x 10 x 20 cells at a shear rate ~0.08 / tau (~1 min on one core)
 SRDA_SOLVENT = {"system": {"cells": [10, 10, 20]},
                 "srd": {"mean_free_path": 0.1, "angular_momentum": True,
-                        "thermostat": "rescale"},
+                        "thermostat": SRDA_THERMOSTAT},
                 "shear": {"method": "muller-plathe", "swap_period": 4, "swaps": 4, "slabs": 20},
                 "run": {"equilibration_steps": 5000, "production_steps": 100_000, "blocks": 20,
                         "trajectory_every": 0, "checkpoint_every": 0}}
@@ -241,9 +242,10 @@ def checks(threads: int | None = None) -> dict[str, Callable[[], list[Check] | C
         "diffusion-slip": lambda: diffusion("slip", threads=threads),
         "drag-no-slip": lambda: drag("no-slip", threads=threads),
         "drag-slip": lambda: drag("slip", threads=threads),
-        # slip colloids in SRD+a, against the measured solvent viscosity (~13 min on 1 core)
+        # slip colloids in SRD+a, against the measured solvent viscosity (~17 min on 1 core);
+        # the drag over 200 000 steps: 60 000 left +-0.05, and two seeds 2 errors apart
         "diffusion-slip-srda": lambda: _slip_srda(diffusion, "diffusion-slip-srda", threads),
-        "drag-slip-srda": lambda: _slip_srda(drag, "drag-slip-srda", threads),
+        "drag-slip-srda": lambda: _slip_srda(drag, "drag-slip-srda", threads, steps=200_000),
         # the same at twice the radius and box (17 min on one core)
         "drag-slip-srda-R4": lambda: _slip_srda(drag, "drag-slip-srda-R4", threads,
                                                 radius=4.0, L=32),
