@@ -22,7 +22,11 @@ def test_krieger_dougherty_fit_recovers_phi_c():
     fit = suspension.fit_phi_c(phi, y, err)
     half = 0.5 * (fit["phi_c_high"] - fit["phi_c_low"])  # one standard error
     assert 0 < half < 0.01 and abs(fit["phi_c"] - 0.61) < 3 * half
-    assert fit["chi2_per_dof"] < 4
+    assert fit["chi2_per_dof"] < 4 and fit["p_value"] > 1e-3
+    # the same data against the wrong phi_c's form ([eta] = 2.5 on data made with 1.7): the
+    # p-value says so
+    y_slip = suspension.krieger_dougherty(phi, 0.5, 1.7) * (1 + 0.01 * rg.normal(0, 1, phi.size))
+    assert suspension.fit_phi_c(phi, y_slip, 0.01 * y_slip)["p_value"] < 1e-6
 
 
 def test_krieger_dougherty_free_fit_recovers_phi_c_and_intrinsic_viscosity():

@@ -505,14 +505,16 @@ def _cmd_study(args) -> int:
                   f"{r['einstein_batchelor']:7.4f}")
         f = res["krieger_dougherty_fit"]
         print(f"Krieger–Dougherty fit: phi_c = {f['phi_c']:.3f} "
-              f"({f['phi_c_low']:.3f}–{f['phi_c_high']:.3f}), chi2/dof {f['chi2_per_dof']:.2f}"
+              f"({f['phi_c_low']:.3f}–{f['phi_c_high']:.3f}), chi2/dof {f['chi2_per_dof']:.2f} "
+              f"(p = {f['p_value']:.2g})"
               + (" (at the edge of the fitted range: no Krieger–Dougherty form fits)"
                  if f["at_grid_edge"] else ""))
         g = res["krieger_dougherty_free_fit"]
         if g is not None:
             print(f"Krieger–Dougherty, [eta] free: phi_c = {g['phi_c']:.3f} ± "
                   f"{g['phi_c_err']:.3f}, [eta] = {g['intrinsic_viscosity']:.2f} ± "
-                  f"{g['intrinsic_viscosity_err']:.2f}, chi2/dof {g['chi2_per_dof']:.2f}")
+                  f"{g['intrinsic_viscosity_err']:.2f}, chi2/dof {g['chi2_per_dof']:.2f} "
+                  f"(p = {g['p_value']:.2g})")
     else:
         try:
             window = tuple(float(t) for t in args.window.split(","))

@@ -47,15 +47,24 @@ def krieger_dougherty(phi, phi_c: float, intrinsic: float = 2.5):
 
 def fit_phi_c(phi: np.ndarray, eta_r: np.ndarray, err: np.ndarray) -> dict:
     """Least-squares phi_c of Krieger–Dougherty ([eta] = 2.5) on a fine grid, with the range
-    where chi^2 rises by 1 (one standard error) and chi^2 per degree of freedom."""
+    where chi^2 rises by 1 (one standard error), chi^2 per degree of freedom and its p-value."""
     grid = np.linspace(0.45, 1.0, 5501)
     grid = grid[grid > phi.max()]
     chi2 = np.array([(((eta_r - krieger_dougherty(phi, g)) / err) ** 2).sum() for g in grid])
     best = int(np.argmin(chi2))
     ok = grid[chi2 <= chi2[best] + 1.0]
+    dof = max(len(phi) - 1, 1)
     return {"phi_c": float(grid[best]), "phi_c_low": float(ok.min()),
-            "phi_c_high": float(ok.max()), "chi2_per_dof": float(chi2[best] / max(len(phi) - 1, 1)),
+            "phi_c_high": float(ok.max()), "chi2_per_dof": float(chi2[best] / dof),
+            "p_value": _chi2_p_value(float(chi2[best]), dof),
             "at_grid_edge": bool(best in (0, len(grid) - 1))}
+
+
+def _chi2_p_value(chi2: float, dof: int) -> float:
+    """Probability that a correct model with Gaussian errors gives chi^2 this large or more."""
+    from scipy.stats import chi2 as chi2_law
+
+    return float(chi2_law.sf(chi2, dof))
 
 
 def fit_krieger_dougherty(phi: np.ndarray, eta_r: np.ndarray, err: np.ndarray) -> dict:
@@ -73,9 +82,10 @@ def fit_krieger_dougherty(phi: np.ndarray, eta_r: np.ndarray, err: np.ndarray) -
                               absolute_sigma=True, bounds=([lo, 0.1], [5.0, 10.0]))
     chi2 = float((((eta_r - model(phi, pc, ie)) / err) ** 2).sum())
     e = np.sqrt(np.diag(cov))
+    dof = max(len(phi) - 2, 1)
     return {"phi_c": float(pc), "phi_c_err": float(e[0]), "intrinsic_viscosity": float(ie),
-            "intrinsic_viscosity_err": float(e[1]),
-            "chi2_per_dof": chi2 / max(len(phi) - 2, 1)}
+            "intrinsic_viscosity_err": float(e[1]), "chi2_per_dof": chi2 / dof,
+            "p_value": _chi2_p_value(chi2, dof)}
 
 
 def _viscosity_point(res: dict) -> dict:

@@ -192,17 +192,19 @@ def diffusion_phi(threads: int | None = None) -> list[Check]:
 
 def viscosity_phi(threads: int | None = None) -> Check:
     """eta(phi)/eta_s, phi = 0.05 ... 0.35: within 10 % of Einstein–Batchelor at phi <= 0.1,
-    Krieger–Dougherty phi_c in [0.58, 0.64]."""
+    and consistent with Krieger–Dougherty ([eta] = 2.5): phi_c in [0.58, 0.64] and a fit that a
+    correct model would beat with probability < 99 % (p >= 0.01)."""
     from nanorheo.studies.suspension import viscosity_vs_phi
 
     r = viscosity_vs_phi([0.05, 0.1, 0.15, 0.2, 0.25, 0.3, 0.35], threads=threads)
     fit, dev = r["krieger_dougherty_fit"], r["einstein_batchelor_max_deviation_dilute"]
     ok = (dev < 0.10 and fit["phi_c_high"] >= 0.58 and fit["phi_c_low"] <= 0.64
-          and not fit["at_grid_edge"])
+          and not fit["at_grid_edge"] and fit["p_value"] >= 0.01)
     return Check("viscosity-phi", bool(ok),
                  f"max |eta_r/EB - 1| (phi <= 0.1) = {dev:.3f}; phi_c = {fit['phi_c']:.3f} "
-                 f"({fit['phi_c_low']:.3f}–{fit['phi_c_high']:.3f})",
-                 "< 0.10; phi_c consistent with 0.58–0.64", r)
+                 f"({fit['phi_c_low']:.3f}–{fit['phi_c_high']:.3f}), chi2/dof "
+                 f"{fit['chi2_per_dof']:.2f} (p = {fit['p_value']:.2g})",
+                 "< 0.10; phi_c consistent with 0.58–0.64, p >= 0.01", r)
 
 
 def viscosity_methods(steps: int = 60_000, threads: int | None = None) -> Check:
