@@ -147,8 +147,6 @@ def test_bit_identical_for_one_and_two_threads():
 def test_unsupported_combinations_are_refused():
     with pytest.raises(ConfigError, match="srd.angular_momentum"):
         SRDIntegrator(dt=0.1, walls=Walls(), angular_momentum=True)
-    with pytest.raises(ConfigError, match="srd.thermostat"):
-        SRDIntegrator(dt=0.1, thermostat="profile", angular_momentum=True)
 
 
 def _kurtosis_after(thermostat, steps=600, samples=12, every=50):

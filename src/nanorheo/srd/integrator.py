@@ -90,8 +90,6 @@ class SRDIntegrator(Integrator):
         if self.angular_momentum:
             require(walls is None and lees_edwards is None, "srd.angular_momentum", True,
                     "needs a periodic box (no walls, no Lees–Edwards shear)")
-            require(thermostat in ("none", "mbs", "rescale"), "srd.thermostat", thermostat,
-                    "must be 'none', 'mbs' or 'rescale' with srd.angular_momentum")
         #: sum of the collisional momentum flux Pi_xz [m/(a0 tau^2)] over ``stress_samples``
         #: sampled collisions (Lees–Edwards)
         self.stress_sum = 0.0

@@ -192,8 +192,9 @@ def diffusion_phi(threads: int | None = None) -> list[Check]:
 
 def viscosity_phi(threads: int | None = None) -> Check:
     """eta(phi)/eta_s, phi = 0.05 ... 0.35: within 10 % of Einstein–Batchelor at phi <= 0.1,
-    and consistent with Krieger–Dougherty ([eta] = 2.5): phi_c in [0.58, 0.64] and a fit that a
-    correct model would beat with probability < 99 % (p >= 0.01)."""
+    and consistent with Krieger–Dougherty ([eta] = 2.5): phi_c in [0.58, 0.64], and the fit's
+    chi^2 one that the right model with these errors reaches at least 1 % of the time
+    (p >= 0.01)."""
     from nanorheo.studies.suspension import viscosity_vs_phi
 
     r = viscosity_vs_phi([0.05, 0.1, 0.15, 0.2, 0.25, 0.3, 0.35], threads=threads)
