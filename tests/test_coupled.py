@@ -16,7 +16,7 @@ from nanorheo.srd.coupled import ColloidSRDIntegrator
 
 
 def _system(n_colloids=4, R=2.0, L=12, seed=1, rule="no-slip", virtual=True, potential=True,
-            virtual_density_ratio=1.0):
+            virtual_density_ratio=1.0, **srd_options):
     box = Box(L, L, L)
     c = random_packing(box, R, n=n_colloids, seed=seed)
     x = solvent_outside(box, c, np.full(len(c), R), 5.0, seed=seed + 1)
@@ -29,7 +29,7 @@ def _system(n_colloids=4, R=2.0, L=12, seed=1, rule="no-slip", virtual=True, pot
     sim = Simulation(st, seed=seed)
     pot = PairPotential("wca", rcut=2 ** (1 / 6) * 2 * R + 0.01, eps=1.0, sigma_add=0.0) \
         if potential else None
-    sim.operations.integrator = ColloidSRDIntegrator(SRDIntegrator(dt=0.1), col, pot,
+    sim.operations.integrator = ColloidSRDIntegrator(SRDIntegrator(dt=0.1, **srd_options), col, pot,
                                                      md_steps=5, rule=rule, virtual=virtual,
                                                      virtual_density_ratio=virtual_density_ratio)
     return sim, col
@@ -253,3 +253,25 @@ def test_colloids_share_the_fluid_temperature_with_the_implicit_exchange():
     kt_fluid = np.mean(fluid)
     assert abs(np.mean(trans) / kt_fluid - 1) < 0.06, (np.mean(trans), kt_fluid)
     assert abs(np.mean(rot) / kt_fluid - 1) < 0.06, (np.mean(rot), kt_fluid)
+
+
+def _slip_srda_colloid_kT(thermostat, steps=20_000):
+    """Mean translational kT of four free slip colloids in SRD+a at lambda = 0.1 (12^3)."""
+    sim, col = _system(n_colloids=4, rule="slip", virtual=False, angular_momentum=True,
+                       thermostat=thermostat)
+    sim.run(500, progress=False)
+    trans = []
+    for _ in range(steps // 20):
+        sim.run(20, progress=False)
+        trans.append((col.mass[:, None] * col.velocities**2).mean())
+    return float(np.mean(trans))
+
+
+def test_slip_colloids_in_srda_take_the_fluid_temperature_with_mbs():
+    """Slip colloids exchange energy with SRD+a only through elastic bounces, so they feel the
+    fluid's velocity law: with the mbs thermostat (Maxwellian) their kT is within 5 % of kT = 1;
+    the rescale thermostat (sub-Gaussian velocities) runs them cold (one colloid, 100 000 steps:
+    0.905 +- 0.011 against 1.002 +- 0.011 with mbs; here ~1.2 % statistical error, docs/srd.md)."""
+    assert abs(_slip_srda_colloid_kT("mbs") - 1.0) < 0.05
+    with pytest.warns(UserWarning, match="srd.thermostat = 'rescale'"):
+        assert _slip_srda_colloid_kT("rescale") < 0.95  # the test can fail
