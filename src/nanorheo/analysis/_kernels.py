@@ -46,3 +46,28 @@ def sheared_kinetic_flux(x, v, rate, lz, dt, nchunks):
     for c in range(nchunks):
         total += part[c]
     return total
+
+
+@njit(parallel=True, cache=True)
+def transverse_currents(x, v, lengths, n_max, nchunks, out):
+    """Add to ``out`` (3, 2, n_max) complex the transverse momentum currents per unit mass
+    j[d, c, n-1] = sum_i v_i[(d + 1 + c) % 3] exp(-i k_n x_i[d]), k_n = 2 pi n / lengths[d],
+    n = 1..n_max: wavevector along box axis d, velocity component perpendicular to it. Fixed
+    ``nchunks`` particle chunks added in order (thread-count independent); the powers of
+    exp(-i k_1 x) by recurrence."""
+    n = x.shape[0]
+    size = (n + nchunks - 1) // nchunks
+    part = np.zeros((nchunks, 3, 2, n_max), dtype=np.complex128)
+    for ch in prange(nchunks):
+        for i in range(ch * size, min(n, (ch + 1) * size)):
+            for d in range(3):
+                phase = 2.0 * math.pi * x[i, d] / lengths[d]
+                e1 = complex(math.cos(phase), -math.sin(phase))
+                e = e1
+                va, vb = v[i, (d + 1) % 3], v[i, (d + 2) % 3]
+                for m in range(n_max):
+                    part[ch, d, 0, m] += va * e
+                    part[ch, d, 1, m] += vb * e
+                    e *= e1
+    for ch in range(nchunks):
+        out += part[ch]

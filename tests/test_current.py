@@ -1,0 +1,95 @@
+"""eta(k) from transverse current autocorrelations: the kernel against its numpy twin, the
+estimator on a synthetic exponential, the SRD fluid against kinetic theory, the periodic
+sphere mobility against Hasimoto."""
+
+import math
+
+import numpy as np
+import pytest
+
+from nanorheo.analysis.current import (
+    TransverseCurrents,
+    current_modes,
+    relaxation_time,
+    wavevector_viscosity,
+)
+from nanorheo.core.errors import ConfigError
+from nanorheo.studies.wavevector_viscosity import sphere_mobility, srd_fluid
+
+
+def test_current_modes_match_the_textbook_sum():
+    rg = np.random.default_rng(3)
+    lengths = np.array([4.0, 5.0, 6.5])
+    x = rg.random((3000, 3)) * lengths
+    v = rg.normal(size=(3000, 3))
+    got = current_modes(x, v, lengths, 5)
+    for d in range(3):
+        for c in range(2):
+            for n in range(1, 6):
+                k = 2 * math.pi * n / lengths[d]
+                want = np.sum(v[:, (d + 1 + c) % 3] * np.exp(-1j * k * x[:, d]))
+                assert abs(got[d, c, n - 1] - want) <= 1e-10 * (1 + abs(want))
+
+
+def test_relaxation_time_of_an_exponential():
+    dt, tau = 0.1, 3.0
+    c = np.exp(-np.arange(2000) * dt / tau)
+    # trapezoid on exp(-t/tau): relative error (dt/tau)^2 / 12
+    assert relaxation_time(c, dt) == pytest.approx(tau, rel=2 * (dt / tau) ** 2 / 12 + 1e-12)
+    assert math.isnan(relaxation_time(c[:10], dt))
+
+
+def _ornstein_uhlenbeck(rates, steps, dt, seed):
+    """(steps, 3, 2, n) complex currents, each an exact OU process of decay rate rates[n]."""
+    rg = np.random.default_rng(seed)
+    n = len(rates)
+    r = np.exp(-np.asarray(rates) * dt)
+    out = np.empty((steps, 3, 2, n), complex)
+    z = (rg.normal(size=(3, 2, n)) + 1j * rg.normal(size=(3, 2, n))) / math.sqrt(2)
+    for s in range(steps):
+        noise = (rg.normal(size=(3, 2, n)) + 1j * rg.normal(size=(3, 2, n))) / math.sqrt(2)
+        z = r * z + np.sqrt(1 - r**2) * noise
+        out[s] = z
+    return out
+
+
+def test_wavevector_viscosity_recovers_a_known_viscosity_with_an_honest_error():
+    L, rho, nu, dt = 10.0, 5.0, 0.5, 0.1
+    k = 2 * math.pi * np.arange(1, 4) / L
+    samples = _ornstein_uhlenbeck(nu * k**2, 40_000, dt, seed=7)
+    res = wavevector_viscosity(samples, dt, [L, L, L], rho, blocks=8)
+    eta = np.array(res["eta"])
+    err = np.array(res["eta_err"])
+    np.testing.assert_allclose(res["k"], k)
+    assert np.all(err > 0) and np.all(err < 0.05 * rho * nu)
+    assert np.all(np.abs(eta - rho * nu) < 3.5 * err)
+
+
+def test_wavevector_viscosity_bad_input():
+    s = np.zeros((100, 3, 2, 2), complex)
+    with pytest.raises(ConfigError, match="lengths"):
+        wavevector_viscosity(s, 0.1, [10, 10, 12], 5.0)
+    with pytest.raises(ConfigError, match="samples.shape"):
+        wavevector_viscosity(s[:, :2], 0.1, [10, 10, 10], 5.0)
+    with pytest.raises(ConfigError, match="n_max"):
+        TransverseCurrents(0)
+
+
+def test_srd_eta_of_k_matches_kinetic_theory():
+    """Standard collision, lambda = 0.1, M = 5, 10^3 cells: eta at k = 2 pi/L and 4 pi/L
+    against the kinetic theory's 2.496 (which the Müller-Plathe runs match to 1 %,
+    docs/srd.md)."""
+    res = srd_fluid(cells=10, steps=30_000, n_max=2, seed=2, blocks=6)
+    for eta, err in zip(res["eta"], res["eta_err"], strict=True):
+        assert abs(eta - res["eta_theory"]) < max(3.0 * err, 0.03 * res["eta_theory"])
+        assert err < 0.06 * res["eta_theory"]
+
+
+def test_sphere_mobility_matches_hasimoto_for_a_constant_viscosity():
+    for L, R in ((16.0, 2.0), (24.0, 2.0), (40.0, 2.0)):
+        x = R / L
+        hasimoto = 1 - 2.8373 * x + 4.19 * x**3 - 27.4 * x**6
+        mu = sphere_mobility(L, R, lambda k: np.full_like(k, 1.3))
+        assert mu * 6 * math.pi * 1.3 * R == pytest.approx(hasimoto, rel=0.012)
+    with pytest.raises(ConfigError, match="R"):
+        sphere_mobility(4.0, 2.0, lambda k: k)
