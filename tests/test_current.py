@@ -14,7 +14,7 @@ from nanorheo.analysis.current import (
     wavevector_viscosity,
 )
 from nanorheo.core.errors import ConfigError
-from nanorheo.studies.wavevector_viscosity import sphere_mobility, srd_fluid
+from nanorheo.studies.wavevector_viscosity import small_k_fit, sphere_mobility, srd_fluid
 
 
 def test_current_modes_match_the_textbook_sum():
@@ -85,6 +85,17 @@ def test_srd_eta_of_k_matches_kinetic_theory():
         assert err < 0.06 * res["eta_theory"]
 
 
+def test_small_k_fit_recovers_an_exact_quadratic_and_drops_nan_modes():
+    k = np.array([0.2, 0.4, 0.6, 0.8, 1.0])
+    eta = 1.47 - 0.04 * k**2
+    eta[0] = math.nan
+    f = small_k_fit(k, eta, np.full(5, 0.01))
+    assert f["a"] == pytest.approx(1.47, abs=1e-12) and f["b"] == pytest.approx(-0.04, abs=1e-12)
+    assert f["chi2_per_dof"] < 1e-20
+    with pytest.raises(ConfigError, match="needs >= 3 finite points"):
+        small_k_fit(k[:3], eta[:3], np.full(3, 0.01))
+
+
 def test_sphere_mobility_matches_hasimoto_for_a_constant_viscosity():
     for L, R in ((16.0, 2.0), (24.0, 2.0), (40.0, 2.0)):
         x = R / L
@@ -93,3 +104,17 @@ def test_sphere_mobility_matches_hasimoto_for_a_constant_viscosity():
         assert mu * 6 * math.pi * 1.3 * R == pytest.approx(hasimoto, rel=0.012)
     with pytest.raises(ConfigError, match="R"):
         sphere_mobility(4.0, 2.0, lambda k: k)
+
+
+def test_cli_viscosity_k_prints_eta_of_k_and_refuses_a_tiny_box(capsys):
+    from nanorheo.cli import main
+
+    assert main(["study", "viscosity-k", "--cells", "8", "--steps", "3000", "--n-max", "3",
+                 "--threads", "1"]) == 0
+    out = capsys.readouterr().out
+    rows = [line.split() for line in out.splitlines()[1:4]]
+    assert [float(r[0]) for r in rows] == pytest.approx([2 * math.pi * n / 8 for n in (1, 2, 3)],
+                                                       abs=1e-3)
+    assert "k -> 0" in out and "kinetic theory eta = 2.4959" in out
+    assert main(["study", "viscosity-k", "--cells", "2"]) == 2
+    assert "cells = 2: must be an integer >= 4" in capsys.readouterr().err

@@ -178,6 +178,21 @@ def _parser() -> argparse.ArgumentParser:
     po.add_argument("--maxh", type=float, default=0.3)
     po.add_argument("--threads", type=int, default=None)
 
+    vk = stsub.add_parser("viscosity-k", help="eta(k) of an SRD fluid at rest (transverse "
+                                              "current autocorrelation), against theory")
+    vk.add_argument("--cells", type=int, default=32, help="cubic box edge [a0]")
+    vk.add_argument("--density", type=float, default=5.0, help="M, particles per cell")
+    vk.add_argument("--lam", type=float, default=0.1, help="mean free path [a0]")
+    vk.add_argument("--steps", type=int, default=40000, help="recorded steps (one per step)")
+    vk.add_argument("--angular-momentum", dest="angular_momentum", action="store_true",
+                    help="SRD+a collision (thermostat mbs unless --thermostat)")
+    vk.add_argument("--thermostat", default=None, choices=["none", "mbs", "rescale"])
+    vk.add_argument("--n-max", dest="n_max", type=int, default=8,
+                    help="wavevectors k = 2 pi n / L, n = 1..n_max")
+    vk.add_argument("--seed", type=int, default=1)
+    vk.add_argument("--threads", type=int, default=None)
+    vk.add_argument("--json", action="store_true")
+
     v = sub.add_parser("validate", help="physics validation suites")
     vsub = v.add_subparsers(dest="solver", required=True)
     vs = vsub.add_parser("srd", help="SRD: conservation, Maxwell-Boltzmann, viscosity, ...")
@@ -479,6 +494,28 @@ def _study_rate(args) -> int:
     return 0
 
 
+def _study_viscosity_k(args) -> int:
+    from nanorheo.studies import wavevector_viscosity
+
+    res = wavevector_viscosity.srd_fluid(
+        cells=args.cells, density=args.density, lam=args.lam, steps=args.steps,
+        angular_momentum=args.angular_momentum, thermostat=args.thermostat, n_max=args.n_max,
+        seed=args.seed, threads=args.threads)
+    if args.json:
+        print(json.dumps(res, indent=1))
+        return 0
+    print(f"{'k a0':>7s} {'eta(k)':>9s} {'stderr':>8s}")
+    for k, e, s in zip(res["k"], res["eta"], res["eta_err"], strict=True):
+        print(f"{k:7.3f} {e:9.4f} {s:8.4f}")
+    f = res["small_k_fit"]
+    if f is not None:
+        print(f"eta(k) = a + b k^2: a = {f['a']:.4f} ± {f['a_err']:.4f} (k -> 0), "
+              f"b = {f['b']:.4f} ± {f['b_err']:.4f}, chi2/dof {f['chi2_per_dof']:.2f}")
+    print(f"kinetic theory eta = {res['eta_theory']:.4f}  ({res['thermostat']} thermostat, "
+          f"{res['steps']} steps, {res['wall_s']:.0f} s)")
+    return 0
+
+
 def _cmd_study(args) -> int:
     from nanorheo.core.errors import require
     from nanorheo.io import config as cfg
@@ -488,6 +525,8 @@ def _cmd_study(args) -> int:
         return _study_fem(args)
     if args.study == "viscosity-rate":
         return _study_rate(args)
+    if args.study == "viscosity-k":
+        return _study_viscosity_k(args)
 
     phis = _numbers(args.phi, "--phi")
     require(len(phis) >= 2, "--phi", args.phi, "needs at least 2 volume fractions")

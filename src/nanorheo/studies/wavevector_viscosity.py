@@ -44,10 +44,28 @@ def srd_fluid(cells: int = 32, density: float = 5.0, lam: float = 0.1, steps: in
     out = wavevector_viscosity(np.array(rec.samples), lam, box.lengths, density,
                                blocks=blocks)
     th = theory.transport(density, lam, angular_momentum=angular_momentum)
-    return {**out, "eta_theory": th.eta, "cells": int(cells), "density": density, "lam": lam,
+    fit = small_k_fit(out["k"], out["eta"], out["eta_err"]) if n_max >= 3 else None
+    return {**out, "small_k_fit": fit, "eta_theory": th.eta, "cells": int(cells),
+            "density": density, "lam": lam,
             "steps": int(steps), "angular_momentum": bool(angular_momentum),
             "thermostat": thermostat, "seed": seed, "kT_final": sim.state.temperature(),
             "wall_s": wall}
+
+
+def small_k_fit(k, eta, err) -> dict:
+    """Weighted least-squares eta(k) = a + b k^2 over the measured points (nan ones dropped):
+    a is the k -> 0 (hydrodynamic) viscosity. Returns a, b, their standard errors and
+    chi^2/dof."""
+    k, eta, err = (np.asarray(v, dtype=float) for v in (k, eta, err))
+    ok = np.isfinite(eta) & np.isfinite(err) & (err > 0)
+    require(int(ok.sum()) >= 3, "eta", eta.tolist(), "needs >= 3 finite points with errors")
+    a_mat = np.vstack([np.ones(ok.sum()), k[ok] ** 2]).T
+    w = 1.0 / err[ok] ** 2
+    cov = np.linalg.inv(a_mat.T @ (a_mat * w[:, None]))
+    p = cov @ (a_mat.T @ (w * eta[ok]))
+    chi2 = float(np.sum(w * (a_mat @ p - eta[ok]) ** 2))
+    return {"a": float(p[0]), "a_err": float(math.sqrt(cov[0, 0])), "b": float(p[1]),
+            "b_err": float(math.sqrt(cov[1, 1])), "chi2_per_dof": chi2 / (int(ok.sum()) - 2)}
 
 
 def sphere_mobility(L: float, R: float, eta_of_k, k_max_R: float = 60.0) -> float:
