@@ -14,7 +14,12 @@ from nanorheo.analysis.current import (
     wavevector_viscosity,
 )
 from nanorheo.core.errors import ConfigError
-from nanorheo.studies.wavevector_viscosity import small_k_fit, sphere_mobility, srd_fluid
+from nanorheo.studies.wavevector_viscosity import (
+    measured_eta_of_k,
+    small_k_fit,
+    sphere_mobility,
+    srd_fluid,
+)
 
 
 def test_current_modes_match_the_textbook_sum():
@@ -102,6 +107,10 @@ def test_sphere_mobility_matches_hasimoto_for_a_constant_viscosity():
         hasimoto = 1 - 2.8373 * x + 4.19 * x**3 - 27.4 * x**6
         mu = sphere_mobility(L, R, lambda k: np.full_like(k, 1.3))
         assert mu * 6 * math.pi * 1.3 * R == pytest.approx(hasimoto, rel=0.012)
+    # a viscosity 10 % lower at large k raises the mobility, by less than 10 %
+    ramp = measured_eta_of_k([0.0, 0.5, 1.5], [1.3, 1.3, 1.17])
+    ratio = sphere_mobility(16.0, 2.0, ramp) / sphere_mobility(16.0, 2.0, lambda k: k * 0 + 1.3)
+    assert 1.0 < ratio < 1.0 / 0.9
     with pytest.raises(ConfigError, match="R"):
         sphere_mobility(4.0, 2.0, lambda k: k)
 

@@ -69,20 +69,26 @@ def small_k_fit(k, eta, err) -> dict:
 
 
 def sphere_mobility(L: float, R: float, eta_of_k, k_max_R: float = 60.0) -> float:
-    """Self-mobility [1/(m/time)] of a sphere of radius ``R`` in a periodic cube of edge ``L``
-    in a fluid of wavevector-dependent viscosity ``eta_of_k`` (callable on an array of |k|):
-    the Oseen tensor averaged over the sphere's surface, summed over the reciprocal lattice,
-    mu = (1/L^3) sum_{k != 0} (2/3) j0(kR)^2 / (eta(k) k^2), for |k| R <= ``k_max_R``. For a
-    constant eta it is 1/(6 pi eta R) x (1 - 2.837 R/L + ...) (Hasimoto 1959); the ratio of two
-    such sums tells how much a k-dependence of eta changes a colloid's D (or its friction)."""
+    """Self-mobility [time/m] of a sphere of radius ``R`` in a periodic cube of edge ``L`` in a
+    fluid of wavevector-dependent viscosity ``eta_of_k`` (callable on an array of |k|): the
+    Oseen tensor averaged over the sphere's surface, summed over the reciprocal lattice,
+    mu = (1/L^3) sum_{k != 0} (2/3) j0(kR)^2 / (eta(k) k^2), for |k| R <= ``k_max_R`` (one
+    lattice plane at a time). For a constant eta it is 1/(6 pi eta R) x (1 - 2.837 R/L + ...)
+    (Hasimoto 1959); the ratio of two such sums tells how much a k-dependence of eta changes a
+    colloid's D (or its friction)."""
     require(L > 2 * R > 0, "R", R, f"must be in (0, L/2 = {L / 2:g})")
-    n = int(k_max_R * L / (2.0 * math.pi * R)) + 1
+    dk = 2.0 * math.pi / L
+    n = int(k_max_R / (dk * R)) + 1
     g = np.arange(-n, n + 1)
-    kx, ky, kz = np.meshgrid(g, g, g, indexing="ij", sparse=True)
-    k = 2.0 * math.pi / L * np.sqrt(kx**2 + ky**2 + kz**2).ravel()
-    k = k[(k > 0) & (k * R <= k_max_R)]
-    j0 = np.sin(k * R) / (k * R)
-    return float((2.0 / 3.0) * np.sum(j0**2 / (np.asarray(eta_of_k(k)) * k**2)) / L**3)
+    kx, ky = np.meshgrid(g * dk, g * dk, indexing="ij")
+    kxy2 = (kx**2 + ky**2).ravel()
+    total = 0.0
+    for kz in g * dk:
+        k = np.sqrt(kxy2 + kz * kz)
+        k = k[(k > 0) & (k * R <= k_max_R)]
+        j0 = np.sin(k * R) / (k * R)
+        total += float(np.sum(j0**2 / (np.asarray(eta_of_k(k)) * k**2)))
+    return (2.0 / 3.0) * total / L**3
 
 
 def measured_eta_of_k(k: list[float], eta: list[float]):
