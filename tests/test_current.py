@@ -4,6 +4,7 @@ sphere mobility against Hasimoto."""
 
 import math
 
+import numba
 import numpy as np
 import pytest
 
@@ -34,6 +35,20 @@ def test_current_modes_match_the_textbook_sum():
                 k = 2 * math.pi * n / lengths[d]
                 want = np.sum(v[:, (d + 1 + c) % 3] * np.exp(-1j * k * x[:, d]))
                 assert abs(got[d, c, n - 1] - want) <= 1e-10 * (1 + abs(want))
+
+
+@pytest.mark.skipif(numba.config.NUMBA_NUM_THREADS < 2, reason="needs NUMBA_NUM_THREADS >= 2")
+def test_current_modes_are_bit_identical_for_one_and_two_threads():
+    rg = np.random.default_rng(4)
+    x, v = rg.random((20_000, 3)) * 7.0, rg.normal(size=(20_000, 3))
+    out = []
+    for threads in (1, 2):
+        numba.set_num_threads(threads)
+        try:
+            out.append(current_modes(x, v, [7.0, 7.0, 7.0], 4))
+        finally:
+            numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
+    assert np.array_equal(out[0], out[1])
 
 
 def test_relaxation_time_of_an_exponential():
