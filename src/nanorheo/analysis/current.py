@@ -44,7 +44,7 @@ class TransverseCurrents(Operation):
     def __init__(self, n_max: int, period: int = 1):
         require(int(n_max) >= 1, "n_max", n_max, "must be an integer >= 1")
         super().__init__(int(period))
-        self.n_max, self.period = int(n_max), int(period)
+        self.n_max = int(n_max)
         self.samples: list[np.ndarray] = []
 
     def act(self, sim, timestep: int) -> None:

@@ -18,6 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
+from nanorheo.analysis.fits import weighted_lstsq
 from nanorheo.analysis.msd import diffusion
 from nanorheo.core.errors import require
 from nanorheo.io import config as cfg
@@ -261,15 +262,12 @@ DIFFUSION_BASE = {**cfg.DEFAULT, "system": {"cells": [20, 20, 20]}, "shear": {"m
 def _slope_fits(phi: np.ndarray, y: np.ndarray, err: np.ndarray) -> dict:
     """Initial slope of y(phi) with y(0) = 1: weighted quadratic 1 + k1 phi + k2 phi^2 over all
     points, and a weighted line 1 + k phi over phi <= 0.2."""
-    A = np.column_stack([phi, phi**2]) / err[:, None]
-    coef, *_ = np.linalg.lstsq(A, (y - 1.0) / err, rcond=None)
-    cov = np.linalg.inv(A.T @ A)
+    coef, cov, _ = weighted_lstsq(np.column_stack([phi, phi**2]), y - 1.0, err)
     low = phi <= 0.2 + 1e-9
     k = k_err = float("nan")  # no point at phi <= 0.2: no line
     if low.any():
-        a = phi[low] / err[low]
-        k = float(a @ ((y[low] - 1.0) / err[low]) / (a @ a))
-        k_err = float(1.0 / math.sqrt(a @ a))
+        line, line_cov, _ = weighted_lstsq(phi[low, None], y[low] - 1.0, err[low])
+        k, k_err = float(line[0]), float(math.sqrt(line_cov[0, 0]))
     return {"initial_slope": float(coef[0]), "initial_slope_err": float(math.sqrt(cov[0, 0])),
             "quadratic": float(coef[1]), "linear_slope_phi_le_0.2": k, "linear_slope_err": k_err}
 
@@ -286,9 +284,7 @@ def _free_intercept_slope(phi: np.ndarray, d: np.ndarray, err: np.ndarray) -> di
         nan = float("nan")
         return {"free_intercept_slope": nan, "free_intercept_slope_err": nan,
                 "free_intercept_D0": nan, "free_intercept_D0_err": nan}
-    A = np.column_stack([phi**p for p in range(degree + 1)]) / err[:, None]
-    coef, *_ = np.linalg.lstsq(A, d / err, rcond=None)
-    cov = np.linalg.inv(A.T @ A)
+    coef, cov, _ = weighted_lstsq(np.column_stack([phi**p for p in range(degree + 1)]), d, err)
     a, b = coef[0], coef[1]
     grad = np.zeros(degree + 1)
     grad[:2] = (-b / a**2, 1.0 / a)

@@ -11,6 +11,7 @@ import time
 import numpy as np
 
 from nanorheo.analysis.current import TransverseCurrents, wavevector_viscosity
+from nanorheo.analysis.fits import weighted_lstsq
 from nanorheo.core.box import Box
 from nanorheo.core.errors import require
 from nanorheo.simulation import Simulation
@@ -59,11 +60,8 @@ def small_k_fit(k, eta, err) -> dict:
     k, eta, err = (np.asarray(v, dtype=float) for v in (k, eta, err))
     ok = np.isfinite(eta) & np.isfinite(err) & (err > 0)
     require(int(ok.sum()) >= 3, "eta", eta.tolist(), "needs >= 3 finite points with errors")
-    a_mat = np.vstack([np.ones(ok.sum()), k[ok] ** 2]).T
-    w = 1.0 / err[ok] ** 2
-    cov = np.linalg.inv(a_mat.T @ (a_mat * w[:, None]))
-    p = cov @ (a_mat.T @ (w * eta[ok]))
-    chi2 = float(np.sum(w * (a_mat @ p - eta[ok]) ** 2))
+    p, cov, chi2 = weighted_lstsq(np.column_stack([np.ones(ok.sum()), k[ok] ** 2]), eta[ok],
+                                  err[ok])
     return {"a": float(p[0]), "a_err": float(math.sqrt(cov[0, 0])), "b": float(p[1]),
             "b_err": float(math.sqrt(cov[1, 1])), "chi2_per_dof": chi2 / (int(ok.sum()) - 2)}
 
