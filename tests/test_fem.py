@@ -20,9 +20,11 @@ from nanorheo.fem.mesh import (
 )
 from nanorheo.fem.navier_stokes import solve_navier_stokes
 from nanorheo.fem.projection import ProjectionSolver
+from nanorheo.fem.slip import solve_stokes_slip
 from nanorheo.fem.spaces import ngsolve
 from nanorheo.fem.stokes import solve_stokes
 from nanorheo.studies import drag_array, poiseuille, validate_fem
+from nanorheo.studies.drag import periodic_array_factor, periodic_drag
 
 
 @pytest.fixture(scope="module")
@@ -111,12 +113,44 @@ def test_reference_formulas():
         ref.drag_reference(0.3)
 
 
+@pytest.mark.parametrize("rule", ["no-slip", "slip"])
+def test_pulled_colloid_reference_is_the_fem_drag_of_the_same_periodic_array(rule):
+    """The SRD pulled colloid's reference (studies.drag.periodic_drag: the hydrodynamic force
+    at a speed relative to the interstitial fluid, R/L = 1/8 as in the pulled runs) against
+    the finite-element flow through the same simple cubic array. P2 with a fine sphere surface:
+    0.27 % (no-slip) and 0.23 % (slip) above the converged value (P3: 0.07 %, 0.003 %); the
+    Zick–Homsy K alone, without the (1 - c)^2 of the other convention, would be 1.9 % off."""
+    x = 0.125
+    c = 4 * math.pi / 3 * x**3
+    domain = simple_cubic_cell(c, maxh=0.25, sphere_maxh=0.03)
+    flow = solve_stokes(domain, threads=2) if rule == "no-slip" else solve_stokes_slip(domain)
+    force = flow.forces()[0].force
+    assert force[0] == pytest.approx(domain.fluid_volume, rel=1e-3)  # the momentum balance
+    interstitial = flow.mean_velocity()[0] * domain.cell_volume / domain.fluid_volume
+    assert force[0] / periodic_drag(rule, 1.0, x, 1.0, interstitial) == pytest.approx(1, abs=6e-3)
+    k_zh = flow.drag_per_sphere()[0] / ((6 if rule == "no-slip" else 4) * math.pi * x
+                                        * flow.mean_velocity()[0])
+    assert k_zh == pytest.approx(periodic_array_factor(rule, x), rel=6e-3)
+    if rule == "slip":  # impermeable, but the fluid slides along the surface
+        ng = ngsolve()
+        s = domain.spheres[0]
+        r = (ng.CF((ng.x, ng.y, ng.z)) - ng.CF(s.center)) / s.radius
+        u = flow.velocity
+        area = 4 * math.pi * s.radius**2
+        surface = ng.ds(definedon=domain.mesh.Boundaries(s.name))
+        normal = math.sqrt(ng.Integrate(ng.InnerProduct(u, r) ** 2 * surface, domain.mesh) / area)
+        total = math.sqrt(ng.Integrate(ng.InnerProduct(u, u) * surface, domain.mesh) / area)
+        assert normal < 1e-3 * interstitial
+        assert total > 0.3 * interstitial  # a bubble in uniform flow: |u| = U sin(theta) / 2
+
+
 @pytest.mark.parametrize("build, field", [
     (lambda: simple_cubic_cell(0.53, maxh=0.1), "volume_fraction"),
     (lambda: simple_cubic_cell(0.0, maxh=0.1), "volume_fraction"),
     (lambda: simple_cubic_cell(0.125, maxh=0.5), "maxh"),
     (lambda: simple_cubic_cell(0.125, maxh=-1.0), "maxh"),
     (lambda: simple_cubic_cell(0.125, maxh=0.1, order=1), "order"),
+    (lambda: simple_cubic_cell(0.125, maxh=0.2, sphere_maxh=0.5), "sphere_maxh"),
     (lambda: periodic_spheres([(0.3, 0.5, 0.5), (0.6, 0.5, 0.5)], 0.2, maxh=0.1), "centers[1]"),
     (lambda: periodic_spheres([(0.1, 0.5, 0.5)], 0.2, maxh=0.1), "centers[0]"),
     (lambda: channel(maxh=2.0), "maxh"),

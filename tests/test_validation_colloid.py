@@ -16,11 +16,7 @@ NOT_MET = {
                                 "tests/test_angular_momentum.py",
     "diffusion-slip": "standard collision: slip D/D_SE = 1.247 +- 0.063 (the collision does not "
                       "keep angular momentum; SRD+a: diffusion-slip-srda)",
-    "drag-slip": "standard collision: 0.741 +- 0.028 of slip Stokes",
-    "diffusion-slip-srda": "SRD+a (mbs): 1.128 +- 0.041 of kT/(4 pi eta_s R): the slip friction "
-                           "is 0.87-0.89 of Stokes' at R = 2 a0, as the drag says",
-    "drag-slip-srda": "SRD+a (mbs): 0.899 +- 0.027 of slip Stokes (measured eta_s; seeds 2, 3: "
-                      "0.838, 0.912; seven seeds 0.900 +- 0.010); R = 3 a0: 0.921, R = 4 a0: 0.904",
+    "drag-slip": "standard collision: 0.753 +- 0.028 of slip Stokes",
 }
 
 

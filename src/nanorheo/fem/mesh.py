@@ -118,9 +118,9 @@ def identify_periodic(shape) -> None:
                                        IdentificationType.PERIODIC)
 
 
-def check_mesh_size(maxh: float, smallest: float, what: str) -> None:
-    require(maxh > 0 and math.isfinite(maxh), "maxh", maxh, "must be a positive number")
-    require(maxh <= smallest, "maxh", maxh,
+def check_mesh_size(maxh: float, smallest: float, what: str, field: str = "maxh") -> None:
+    require(maxh > 0 and math.isfinite(maxh), field, maxh, "must be a positive number")
+    require(maxh <= smallest, field, maxh,
             f"must not exceed the {what} ({smallest:.4g}): the surface would not be resolved")
 
 
@@ -151,13 +151,15 @@ def element_order(element: str, order: int | None) -> int:
 
 def periodic_spheres(centers, radius: float, length: float = 1.0, *, maxh: float,
                      order: int | None = None, refinements: int = 0,
-                     min_gap: float = 1e-3, element: str = "taylor-hood") -> Domain:
+                     min_gap: float = 1e-3, element: str = "taylor-hood",
+                     sphere_maxh: float | None = None) -> Domain:
     """Cubic periodic cell of edge ``length`` with no-slip spheres of ``radius`` at ``centers``.
 
     Spheres must lie inside the cell (they may not cross its faces: identified faces must
     mesh alike) and must not overlap or touch any other sphere or periodic image (surface gap
     at least ``min_gap`` x radius). Boundaries are named ``sphere0``, ``sphere1``, ...
-    ``element`` and ``order``: see :class:`Domain` and :func:`element_order`.
+    ``element`` and ``order``: see :class:`Domain` and :func:`element_order`;
+    ``sphere_maxh``: a finer mesh size on the sphere surfaces (default ``maxh``).
     """
     ng = load_ngsolve()
     from netgen.occ import Box, OCCGeometry, Pnt
@@ -166,9 +168,13 @@ def periodic_spheres(centers, radius: float, length: float = 1.0, *, maxh: float
     order = element_order(element, order)
     centers = _check_sphere_placement(centers, radius, (length,) * 3, (True,) * 3, min_gap,
                                       "cell")
-    check_mesh_size(maxh, radius, "sphere radius")
+    if sphere_maxh is None:
+        check_mesh_size(maxh, radius, "sphere radius")
+    else:
+        check_mesh_size(maxh, length, "cell edge")
+        check_mesh_size(sphere_maxh, radius, "sphere radius", "sphere_maxh")
     shape, spheres = _subtract_spheres(Box(Pnt(0, 0, 0), Pnt(length, length, length)), centers,
-                                       radius)
+                                       radius, sphere_maxh)
     identify_periodic(shape)
     mesh = ng.Mesh(OCCGeometry(shape).GenerateMesh(maxh=maxh))
     for _ in range(refinements):
@@ -238,10 +244,10 @@ SC_CLOSE_PACKING = math.pi / 6.0
 
 def simple_cubic_cell(volume_fraction: float, *, maxh: float, per_side: int = 1,
                       length: float = 1.0, order: int | None = None, refinements: int = 0,
-                      element: str = "taylor-hood") -> Domain:
+                      element: str = "taylor-hood", sphere_maxh: float | None = None) -> Domain:
     """Periodic cell with a ``per_side``^3 simple cubic array of spheres at ``volume_fraction``
     (the Zick–Homsy problem; the spheres sit at the centres of the sub-cubes). ``element``:
-    "taylor-hood" or "mini" (:class:`Domain`)."""
+    "taylor-hood" or "mini" (:class:`Domain`); ``sphere_maxh``: see :func:`periodic_spheres`."""
     order = element_order(element, order)
     require(0 < volume_fraction < SC_CLOSE_PACKING, "volume_fraction", volume_fraction,
             f"must lie in (0, {SC_CLOSE_PACKING:.4f}) (pi/6: touching spheres)")
@@ -255,7 +261,7 @@ def simple_cubic_cell(volume_fraction: float, *, maxh: float, per_side: int = 1,
     grid = (np.arange(per_side) + 0.5) * step
     centers = np.array([(x, y, z) for x in grid for y in grid for z in grid])
     dom = periodic_spheres(centers, a, length, maxh=maxh, order=order, refinements=refinements,
-                           min_gap=0.0, element=element)
+                           min_gap=0.0, element=element, sphere_maxh=sphere_maxh)
     dom.description = (f"simple cubic array, c = {volume_fraction:g}, {per_side}^3 sphere(s) "
                        f"of radius {a:.5g} in a periodic cell L = {length:g}")
     dom.extra["volume_fraction"] = volume_fraction

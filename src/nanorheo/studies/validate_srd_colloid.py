@@ -75,24 +75,36 @@ def slip_energy(steps: int = 300) -> Check:
 
 
 def diffusion(rule: str, steps: int = 200_000, threads: int | None = None,
-              name: str | None = None, **options) -> Check:
+              name: str | None = None, seeds: tuple[int, ...] = (1,), **options) -> Check:
     """One colloid's D (Yeh–Hummer corrected) within 10 % of Stokes–Einstein; ``options`` go
-    to :func:`nanorheo.studies.diffusion.one_colloid`."""
+    to :func:`nanorheo.studies.diffusion.one_colloid`. Over several ``seeds`` the ratio is
+    their mean, its error the seeds' scatter (standard error of the mean)."""
+    from nanorheo.analysis.blocks import block_mean
     from nanorheo.studies.diffusion import one_colloid
 
-    r = one_colloid(rule, steps=steps, seed=1, threads=threads, **options)
-    ok = abs(r["ratio"] - 1.0) < 0.10
-    return Check(name or f"diffusion-{rule}", bool(ok),
-                 f"D = {r['D_inf']:.5f} (periodic {r['D_pbc']:.5f} ± {r['D_pbc_err']:.5f}), "
-                 f"ratio {r['ratio']:.3f} ± {r['ratio_err']:.3f} (lambda {r['lam']:g})",
-                 f"Stokes–Einstein {r['D_stokes_einstein']:.5f} within 10 %", r)
+    runs = [one_colloid(rule, steps=steps, seed=s, threads=threads, **options) for s in seeds]
+    r = runs[0]
+    if len(runs) == 1:
+        ratio, err = r["ratio"], r["ratio_err"]
+        measured = (f"D = {r['D_inf']:.5f} (periodic {r['D_pbc']:.5f} ± {r['D_pbc_err']:.5f}), "
+                    f"ratio {ratio:.3f} ± {err:.3f} (lambda {r['lam']:g})")
+        data = r
+    else:
+        ratio, err = block_mean(np.array([q["ratio"] for q in runs]))
+        each = ", ".join(f"{q['ratio']:.3f} ± {q['ratio_err']:.3f}" for q in runs)
+        measured = (f"ratio {ratio:.3f} ± {err:.3f} over seeds {', '.join(map(str, seeds))} "
+                    f"({each}; lambda {r['lam']:g})")
+        data = {"ratio": ratio, "ratio_err": err, "seeds": list(seeds), "runs": runs}
+    ok = abs(ratio - 1.0) < 0.10
+    return Check(name or f"diffusion-{rule}", bool(ok), measured,
+                 f"Stokes–Einstein {r['D_stokes_einstein']:.5f} within 10 %", data)
 
 
 def drag(rule: str, steps: int = 60_000, threads: int | None = None, radius: float = 2.0,
          L: int = 16, name: str | None = None, **options) -> Check:
-    """Drag on a colloid pulled at 0.05 a0/tau within 10 % of Stokes with Hasimoto's
-    periodic-array correction (R = ``radius`` a0 in an L^3 box); ``options`` go to
-    :func:`nanorheo.studies.drag.pulled_colloid`."""
+    """Drag on a colloid pulled at 0.05 a0/tau within 10 % of Stokes with the periodic-array
+    correction of :func:`nanorheo.studies.drag.periodic_drag` (R = ``radius`` a0 in an L^3
+    box); ``options`` go to :func:`nanorheo.studies.drag.pulled_colloid`."""
     from nanorheo.studies.drag import pulled_colloid
 
     r = pulled_colloid(rule, speed=0.05, steps=steps, threads=threads, radius=radius, L=L,
@@ -248,7 +260,9 @@ def checks(threads: int | None = None) -> dict[str, Callable[[], list[Check] | C
         "drag-slip": lambda: drag("slip", threads=threads),
         # slip colloids in SRD+a, against the measured solvent viscosity (~17 min on 1 core);
         # the drag over 200 000 steps: 60 000 left +-0.05, and two seeds 2 errors apart
-        "diffusion-slip-srda": lambda: _slip_srda(diffusion, "diffusion-slip-srda", threads),
+        # five seeds (~35 min on one core): one seed's D scatters by +-0.05 (1.00-1.13)
+        "diffusion-slip-srda": lambda: _slip_srda(diffusion, "diffusion-slip-srda", threads,
+                                                  seeds=(1, 2, 3, 4, 5)),
         "drag-slip-srda": lambda: _slip_srda(drag, "drag-slip-srda", threads, steps=200_000),
         # the same at twice the radius and box (17 min on one core)
         "drag-slip-srda-R4": lambda: _slip_srda(drag, "drag-slip-srda-R4", threads,
