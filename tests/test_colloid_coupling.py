@@ -3,6 +3,7 @@ conservation of linear and angular momentum by the exchange."""
 
 import math
 
+import numba
 import numpy as np
 import pytest
 from numba import njit
@@ -168,9 +169,8 @@ def test_exchange_conserves_momentum_and_angular_momentum(rule, colloid_mass):
     assert np.sqrt((d**2).sum(-1)).min() >= 1.5 * (1 - 1e-9)
 
 
+@pytest.mark.skipif(numba.config.NUMBA_NUM_THREADS < 2, reason="needs NUMBA_NUM_THREADS >= 2")
 def test_bounce_back_is_thread_count_independent():
-    import numba
-
     results = []
     for threads in (1, 2):
         numba.set_num_threads(threads)
