@@ -118,8 +118,9 @@ def test_pulled_colloid_reference_is_the_fem_drag_of_the_same_periodic_array(rul
     """The SRD pulled colloid's reference (studies.drag.periodic_drag: the hydrodynamic force
     at a speed relative to the interstitial fluid, R/L = 1/8 as in the pulled runs) against
     the finite-element flow through the same simple cubic array. P2 with a fine sphere surface:
-    0.27 % (no-slip) and 0.23 % (slip) above the converged value (P3: 0.07 %, 0.003 %); the
-    Zick–Homsy K alone, without the (1 - c)^2 of the other convention, would be 1.9 % off."""
+    0.27 % (no-slip) and 0.23 % (slip) above the formulas (P3 on a finer mesh: +0.003 % and
+    -0.03 %); the Zick–Homsy K alone, without the (1 - c)^2 of the other convention, would be
+    1.9 % off."""
     x = 0.125
     c = 4 * math.pi / 3 * x**3
     domain = simple_cubic_cell(c, maxh=0.25, sphere_maxh=0.03)

@@ -258,9 +258,9 @@ def checks(threads: int | None = None) -> dict[str, Callable[[], list[Check] | C
         "diffusion-slip": lambda: diffusion("slip", threads=threads),
         "drag-no-slip": lambda: drag("no-slip", threads=threads),
         "drag-slip": lambda: drag("slip", threads=threads),
-        # slip colloids in SRD+a, against the measured solvent viscosity (~17 min on 1 core);
-        # the drag over 200 000 steps: 60 000 left +-0.05, and two seeds 2 errors apart
-        # five seeds (~35 min on one core): one seed's D scatters by +-0.05 (1.00-1.13)
+        # slip colloids in SRD+a, against the measured solvent viscosity: D over five seeds
+        # (one seed's D scatters by +-0.05, 1.00-1.13; ~30 min on one core), the drag over
+        # 200 000 steps (~10 min; 60 000 left +-0.05, and two seeds 2 errors apart)
         "diffusion-slip-srda": lambda: _slip_srda(diffusion, "diffusion-slip-srda", threads,
                                                   seeds=(1, 2, 3, 4, 5)),
         "drag-slip-srda": lambda: _slip_srda(drag, "drag-slip-srda", threads, steps=200_000),
