@@ -23,6 +23,7 @@ from nanorheo.fem.projection import ProjectionSolver
 from nanorheo.fem.slip import solve_stokes_slip
 from nanorheo.fem.spaces import ngsolve
 from nanorheo.fem.stokes import solve_stokes
+from nanorheo.srd.colloids import stokes_coefficient
 from nanorheo.studies import drag_array, poiseuille, validate_fem
 from nanorheo.studies.drag import periodic_array_factor, periodic_drag
 
@@ -129,7 +130,7 @@ def test_pulled_colloid_reference_is_the_fem_drag_of_the_same_periodic_array(rul
     assert force[0] == pytest.approx(domain.fluid_volume, rel=1e-3)  # the momentum balance
     interstitial = flow.mean_velocity()[0] * domain.cell_volume / domain.fluid_volume
     assert force[0] / periodic_drag(rule, 1.0, x, 1.0, interstitial) == pytest.approx(1, abs=6e-3)
-    k_zh = flow.drag_per_sphere()[0] / ((6 if rule == "no-slip" else 4) * math.pi * x
+    k_zh = flow.drag_per_sphere()[0] / (stokes_coefficient(rule) * math.pi * x
                                         * flow.mean_velocity()[0])
     assert k_zh == pytest.approx(periodic_array_factor(rule, x), rel=6e-3)
     if rule == "slip":  # impermeable, but the fluid slides along the surface

@@ -141,8 +141,8 @@ class ColloidSRDIntegrator(Integrator):
                           "use 'mbs' (docs/srd.md)", stacklevel=2)
         if self.rule == "slip" and lam >= 0.5:
             warnings.warn(f"slip colloids at srd.mean_free_path = {lam:g} >= 0.5: their friction "
-                          "falls with the Knudsen number lambda/R (SRD+a, R = 2 a0: 0.73 of "
-                          "Stokes' at 0.6, 0.87-0.90 at 0.05-0.3; docs/colloids.md)",
+                          "falls with the Knudsen number lambda/R (SRD+a, R = 2 a0: 0.74 of "
+                          "Stokes' at 0.6, 0.91-0.92 at 0.05-0.3; docs/colloids.md)",
                           stacklevel=2)
         if float(col.radius.min()) < self.srd.a0:
             warnings.warn(f"colloid radius {col.radius.min():g} < a0 = {self.srd.a0:g}: the "
