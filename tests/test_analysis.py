@@ -6,8 +6,10 @@ import pytest
 from nanorheo import Box, Simulation
 from nanorheo.analysis import _kernels
 from nanorheo.analysis.blocks import block_mean, blocked_jackknife_ratio, jackknife_ratio
-from nanorheo.analysis.viscosity import branch_gradients
+from nanorheo.analysis.viscosity import branch_gradients, branch_windows
 from nanorheo.core.errors import ConfigError
+from nanorheo.md.nlist import NeighborList
+from nanorheo.md.potential import PairPotential
 from nanorheo.srd import SRDIntegrator
 from nanorheo.srd.build import random_fluid
 from nanorheo.srd.shear import MullerPlathe
@@ -32,6 +34,32 @@ def test_branch_gradients_of_exact_profile():
     prof = np.where(np.arange(n) <= n // 2, -2 + g * (z - z[0]), -2 + g * (z[-1] + 1 - z + z[0]))
     assert branch_gradients(prof, z, exclude=1) == pytest.approx(g, rel=1e-12)
     assert branch_gradients(prof, z, exclude=0) == pytest.approx(g, rel=1e-12)
+
+
+def test_branch_windows_weigh_a_pair_by_its_branch():
+    """A pair inside the lower fitted branch adds z F_x / (2 V_lower) to the windowed virial,
+    one inside the upper branch minus that over V_upper, one whose segment is half inside a
+    branch half of it; the windows' edges are the fitted slabs' (``branch_gradients``)."""
+    box = Box(10.0, 10.0, 24.0)
+    windows = branch_windows(12, 1, box.lengths)
+    np.testing.assert_allclose(windows[:, :2], [[4.0, 10.0], [16.0, 22.0]])
+    pot = PairPotential("wca", rcut=1.2, eps=1.0, sigma_add=0.0)
+    radius = np.full(2, 0.5)
+
+    def virial(z_low, windowed):
+        x = np.array([[5.0, 5.0, z_low], [5.6, 5.0, z_low + 0.6]])
+        f, e, w = np.zeros_like(x), np.zeros(2), np.zeros(2)
+        pot.compute(x, radius, box, NeighborList(1.2, 0.1), f, e, virial=w,
+                    windows=windows if windowed else None)
+        return w.sum()
+
+    plain = virial(6.0, False)
+    assert plain > 0  # a repelling pair along (1, 0, 1): z_ij F_x,ij > 0
+    v_lower, v_upper = 100.0 * 6.0, 100.0 * 6.0
+    assert virial(6.0, True) == pytest.approx(plain / (2 * v_lower), rel=1e-12)
+    assert virial(18.0, True) == pytest.approx(-plain / (2 * v_upper), rel=1e-12)
+    assert virial(3.7, True) == pytest.approx(0.5 * plain / (2 * v_lower), rel=1e-12)
+    assert virial(12.5, True) == 0.0  # between the branches (the middle swap slab)
 
 
 def test_jackknife_ratio_matches_naive_and_blocking_is_conservative():

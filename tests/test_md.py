@@ -63,6 +63,38 @@ def test_pair_forces_match_naive_sum(form, params, rcut):
     assert np.abs(f.sum(axis=0)).max() < 1e-10 * max(1.0, np.abs(f).max())  # Newton 3
 
 
+def test_windowed_pair_virial_is_the_sampled_irving_kirkwood_flux():
+    """The pair virial through z windows (the Müller-Plathe branches) against the same flux
+    from the pair segments sampled at 4000 points each; the whole-box window gives the plain
+    sum over pairs of z_ij F_x,ij."""
+    box = Box(6.0, 6.0, 7.0)
+    x = random_packing(box, 0.5, phi=0.35, seed=5)
+    x[:, 2] %= box.Lz
+    radius = np.full(len(x), 0.5)
+    pot = PairPotential("lj", rcut=2.5, eps=1.0, sigma=1.0)  # long range: many cut segments
+    f, e, plain, windowed = (np.zeros_like(x), np.zeros(len(x)), np.zeros(len(x)),
+                             np.zeros(len(x)))
+    windows = np.array([[0.8, 3.1, 1.0], [4.3, 6.6, -0.5]])
+    pot.compute(x, radius, box, NeighborList(2.5, 0.2), f, e, virial=plain)
+    pot.compute(x, radius, box, NeighborList(2.5, 0.2), f, e, virial=windowed, windows=windows)
+    whole = np.zeros(len(x))
+    pot.compute(x, radius, box, NeighborList(2.5, 0.2), f, e, virial=whole,
+                windows=np.array([[0.0, box.Lz, 1.0]]))
+    d, r = _naive_distances(x, box.lengths)
+    t = (np.arange(4000) + 0.5) / 4000
+    naive_plain = naive_windowed = 0.0
+    for i, j in zip(*np.nonzero(np.triu(r < 2.5, 1)), strict=True):
+        fx = -pot.energy(r[i, j], 0.5, 0.5)[1] * d[i, j, 0] / r[i, j]
+        z = (x[i, 2] - t * d[i, j, 2]) % box.Lz  # points of the segment from i to its partner
+        weight = sum(w * ((z >= lo) & (z < hi)).mean() for lo, hi, w in windows)
+        naive_plain += d[i, j, 2] * fx
+        naive_windowed += d[i, j, 2] * fx * weight
+    assert plain.sum() == pytest.approx(naive_plain, rel=1e-10)
+    assert whole.sum() == pytest.approx(naive_plain, rel=1e-10)
+    assert abs(naive_windowed) > 0.05 * abs(naive_plain)
+    assert windowed.sum() == pytest.approx(naive_windowed, rel=2e-3)
+
+
 def test_velocity_verlet_conserves_energy_and_momentum():
     box = Box(10, 10, 10)
     x = random_packing(box, 0.5, phi=0.3, seed=1)

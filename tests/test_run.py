@@ -178,6 +178,12 @@ def test_suspension_run_outputs(tmp_path, capsys):
     assert sus["colloids"] == 5 and sus["phi"] == pytest.approx(5 * 4 / 3 * np.pi * 8 / 1200)
     assert sus["einstein_batchelor"] == pytest.approx(1 + 2.5 * sus["phi"] + 6.2 * sus["phi"]**2)
     assert "viscosity_over_theory" not in res["measured"]
+    # the pair forces' part of eta: the same blocks, so its ratio to eta is the share
+    pair, share = res["measured"]["pair_viscosity"], res["measured"]["pair_share"]
+    assert sus["pair_relative_viscosity"]["value"] == pytest.approx(pair["value"] / 2.4959,
+                                                                    rel=1e-4)
+    assert share["value"] == pytest.approx(pair["value"] / res["measured"]["viscosity"]["value"],
+                                           rel=1e-9)
     rows = list(csv.DictReader((out / "log.csv").open()))
     assert all(abs(float(r[k])) < 1e-9 for r in rows for k in ("px", "py", "pz"))
     assert all(float(r["colloid_kT"]) > 0 for r in rows)
@@ -187,7 +193,9 @@ def test_suspension_run_outputs(tmp_path, capsys):
         assert (f.particles.typeid[:5] == 1).all() and (f.particles.typeid[5:] == 0).all()
         np.testing.assert_allclose(f.particles.diameter[:5], 4.0)
         assert np.abs(f.particles.position).max() <= 6.0  # centred box [-L/2, L/2)
-    assert "relative viscosity eta/eta_s = " in capsys.readouterr().out
+    printed = capsys.readouterr().out
+    assert "relative viscosity eta/eta_s = " in printed
+    assert "of which the colloids' pair forces: " in printed
 
 
 def test_theory_cli_json(capsys):

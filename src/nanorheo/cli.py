@@ -265,6 +265,11 @@ def _summary(res: dict) -> None:
                   f"phi = {sus['phi']:.4f} ({sus['colloids']} colloids); Einstein–Batchelor "
                   f"{sus['einstein_batchelor']:.4f}, Krieger–Dougherty (phi_c 0.58–0.64) "
                   f"{sus['krieger_dougherty_0.64']:.4f}–{sus['krieger_dougherty_0.58']:.4f}")
+            if "pair_share" in m:
+                pair, share = sus["pair_relative_viscosity"], m["pair_share"]
+                print(f"  of which the colloids' pair forces: {pair['value']:.4f} ± "
+                      f"{pair['stderr']:.4f} ({100 * share['value']:.1f} ± "
+                      f"{100 * share['stderr']:.1f} % of eta)")
         else:
             ratio = m["viscosity_over_theory"]
             print(f"eta / theory = {ratio['value']:.4f} ± {ratio['stderr']:.4f}")
@@ -496,10 +501,12 @@ def _study_rate(args) -> int:
     out = Path(args.out) if args.out else Path("runs") / args.study
     res = suspension.viscosity_vs_rate(rates, args.phi, base,
                                        steps[0] if len(steps) == 1 else steps, out, args.threads)
-    print(f"{'rate':>9s} {'Pe':>7s} {'eta/eta_s':>10s} {'stderr':>8s} {'steps':>8s}")
+    print(f"{'rate':>9s} {'Pe':>7s} {'eta/eta_s':>10s} {'stderr':>8s} {'pair':>8s} "
+          f"{'stderr':>8s} {'steps':>8s}")
     for r in res["points"]:
         print(f"{r['shear_rate']:9.5f} {r['peclet']:7.3f} {r['eta_r']:10.4f} "
-              f"{r['eta_r_err']:8.4f} {r['steps']:8d}")
+              f"{r['eta_r_err']:8.4f} {r['eta_r_pair']:8.4f} {r['eta_r_pair_err']:8.4f} "
+              f"{r['steps']:8d}")
     t = res["shear_thinning"]
     print(f"phi = {res['points'][0]['phi']:.4f}: d(eta/eta_s)/d log10(Pe) = "
           f"{t['slope_per_decade']:.3f} ± {t['slope_per_decade_err']:.3f} (< 0: shear thinning)")
@@ -580,9 +587,11 @@ def _cmd_study(args) -> int:
     out = Path(args.out) if args.out else Path("runs") / args.study
     if args.study == "viscosity-phi":
         res = suspension.viscosity_vs_phi(phis, base, args.steps, out, args.threads)
-        print(f"{'phi':>7s} {'eta/eta_s':>10s} {'stderr':>8s} {'E-B':>7s}")
+        print(f"{'phi':>7s} {'eta/eta_s':>10s} {'stderr':>8s} {'pair':>8s} {'stderr':>8s} "
+              f"{'E-B':>7s}")
         for r in res["points"]:
             print(f"{r['phi']:7.4f} {r['eta_r']:10.4f} {r['eta_r_err']:8.4f} "
+                  f"{r['eta_r_pair']:8.4f} {r['eta_r_pair_err']:8.4f} "
                   f"{r['einstein_batchelor']:7.4f}")
         f = res["krieger_dougherty_fit"]
         print(f"Krieger–Dougherty fit: phi_c = {f['phi_c']:.3f} "

@@ -33,6 +33,20 @@ def branch_gradients(profile: np.ndarray, centers: np.ndarray, exclude: int = 1)
     return 0.5 * (s_lo - s_up)
 
 
+def branch_windows(slabs: int, exclude: int, lengths) -> np.ndarray:
+    """The z windows (2, 3) of (lo, hi, weight) of the two Müller-Plathe branches where
+    :func:`branch_gradients` fits the profile, weighted +-1 / (2 V_window): the windowed pair
+    virial with them (:func:`nanorheo.md._kernels.window_length`) is (Pi_lower - Pi_upper) / 2,
+    minus the momentum flux j the branches carry [pressure]."""
+    lx, ly, lz = (float(v) for v in lengths)
+    width = lz / slabs
+    h = slabs // 2
+    spans = (((1 + exclude) * width, (h - exclude) * width),
+             ((h + 1 + exclude) * width, (slabs - exclude) * width))
+    return np.array([[lo, hi, sign / (2.0 * lx * ly * (hi - lo))]
+                     for (lo, hi), sign in zip(spans, (1.0, -1.0), strict=True)])
+
+
 @dataclass
 class Measured:
     """A measured quantity: value, standard error and units."""
@@ -278,3 +292,57 @@ class LeesEdwardsViscosity(Operation):
         self._col_mark = (float(mark[0]), int(mark[1]))
         mark = np.asarray(state.get("cpl_mark", np.zeros(2)))
         self._cpl_mark = (float(mark[0]), int(mark[1]))
+
+
+class PairStressShare(Operation):
+    """The colloids' pair forces' share of a sheared suspension's viscosity.
+
+    Per profile block, the pair part of the momentum flux, j_pair = -(pair Pi_xz): the pair
+    virial the integrator (``coupled``) sums every MD sub-step, over the whole box (Lees–Edwards;
+    ``scale`` = 1/V) or over the two Müller-Plathe branches (``coupled.stress_windows`` from
+    :func:`branch_windows`, ``scale`` = 1), with the Irving–Kirkwood flux of pairs that cross
+    the windows' edges. ``viscosity`` (the run's estimator, whose ``flux`` and ``shear_rate``
+    per block it shares) gives eta_pair = <j_pair> / <gamma_dot> and the share
+    <j_pair> / <j> with blocked jackknife errors.
+    """
+
+    name = "pair_stress"
+
+    def __init__(self, coupled, viscosity, scale: float):
+        profile = viscosity.profile
+        super().__init__(On(profile.start))
+        self.coupled, self.estimator, self.scale = coupled, viscosity, float(scale)
+        self.flux: list[float] = []
+        self._mark = (0.0, 0)
+        profile.on_block.append(self._close_block)  # after the estimator's own block
+
+    def attach(self, sim) -> None:
+        self._dt = sim.operations.integrator.dt
+
+    def act(self, sim, timestep: int) -> None:
+        self._mark = (self.coupled.pair_stress_sum, self.coupled.pair_stress_steps)
+
+    def _close_block(self, timestep: int) -> None:
+        s, n = self.coupled.pair_stress_sum, self.coupled.pair_stress_steps
+        s0, n0 = self._mark
+        self.flux.append(-self.scale * (s - s0) / (max(n - n0, 1) * self._dt))
+        self._mark = (s, n)
+
+    def viscosity(self) -> Measured:
+        """eta_pair = <j_pair> / <gamma_dot> [m/(a0 tau)]."""
+        eta, err = blocked_jackknife_ratio(np.array(self.flux),
+                                           np.array(self.estimator.shear_rate))
+        return Measured(eta, err, "m/(a0 tau)")
+
+    def share(self) -> Measured:
+        """eta_pair / eta = <j_pair> / <j> (dimensionless)."""
+        share, err = blocked_jackknife_ratio(np.array(self.flux), np.array(self.estimator.flux))
+        return Measured(share, err, "")
+
+    def state_dict(self) -> dict:
+        return {"flux": np.array(self.flux), "mark": np.array(self._mark)}
+
+    def load_state_dict(self, state: dict) -> None:
+        self.flux = list(state["flux"])
+        mark = np.asarray(state["mark"])
+        self._mark = (float(mark[0]), int(mark[1]))

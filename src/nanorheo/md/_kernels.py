@@ -154,15 +154,34 @@ def pair_energy(kind, r, ai, aj, p):
     return u1 + u2, d1 + d2
 
 
+@njit(cache=True, inline="always")
+def window_length(z, dz, windows, lz):
+    """sign(dz) times the weighted length of the segment from z - dz to z that lies in the
+    periodic z windows (W, 3) = (lo, hi, weight), 0 <= lo < hi <= Lz, ``z`` in [0, Lz),
+    |dz| < Lz / 2. With one window (0, Lz, 1) it is dz: the windowed pair virial
+    sum F_x window_length is the Irving–Kirkwood pair flux through the windows' planes
+    (Irving & Kirkwood, J. Chem. Phys. 18, 817 (1950))."""
+    a = min(z - dz, z)
+    b = max(z - dz, z)
+    total = 0.0
+    for w in range(windows.shape[0]):
+        inside = 0.0
+        for k in (-1.0, 0.0, 1.0):
+            inside += max(0.0, min(b, windows[w, 1] + k * lz) - max(a, windows[w, 0] + k * lz))
+        total += windows[w, 2] * inside
+    return total if dz >= 0.0 else -total
+
+
 @njit(parallel=True, cache=True)
 def pair_forces(x, L, radius, start, neigh, kind, params, rcut, shift, forces, energy, delta,
-                virial):
+                virial, windows):
     """Forces (N, 3) and per-particle energies (N,) (half of each pair energy, shifted by
     ``shift`` so U(rcut) = 0) from a full neighbour list; pairs beyond ``rcut`` are skipped.
     Returns the largest overlap measure (the smallest r / (a_i + a_j)) to flag overlaps.
     ``delta``: the Lees–Edwards offset (0: plain periodic box); ``virial[i]`` = half of
     sum_j z_ij F_x,ij [energy], so sum(virial) = sum over pairs z_ij F_x,ij (the pair part of
-    Pi_xz V)."""
+    Pi_xz V). ``windows`` (W, 3): if W > 0, z_ij is replaced by
+    :func:`window_length` of the pair's segment (``x`` wrapped into the box along z)."""
     n = x.shape[0]
     rc2 = rcut * rcut
     closest = np.full(n, np.inf)
@@ -185,7 +204,9 @@ def pair_forces(x, L, radius, start, neigh, kind, params, rcut, shift, forces, e
             fx -= du * dx / r
             fy -= du * dy / r
             fz -= du * dz / r
-            w -= 0.5 * du * dx * dz / r
+            lever = dz if windows.shape[0] == 0 else window_length(x[i, 2], dz, windows,
+                                                                   L[2])
+            w -= 0.5 * du * dx * lever / r
             e += 0.5 * (u - shift)
         forces[i, 0] = fx
         forces[i, 1] = fy

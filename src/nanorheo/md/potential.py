@@ -17,6 +17,10 @@ FORMS = {"wca": (_kernels.KIND_WCA, ("eps", "sigma_add")),
          "dlvo": (_kernels.KIND_DLVO, ("A_yukawa", "kappa", "A_hamaker", "sigma"))}
 
 
+#: the empty windows (W = 0) of :func:`nanorheo.md._kernels.pair_forces`: the plain virial
+NO_WINDOWS = np.zeros((0, 3))
+
+
 class PairPotential:
     """One pair form for all colloid pairs, cut at ``rcut`` (centre distance) and shifted so
     U(rcut) = 0 (``shift``; the force is not shifted).
@@ -52,11 +56,13 @@ class PairPotential:
 
     def compute(self, x: np.ndarray, radius: np.ndarray, box: Box, nlist: NeighborList,
                 forces: np.ndarray, energy: np.ndarray, delta: float = 0.0,
-                virial: np.ndarray | None = None) -> float:
+                virial: np.ndarray | None = None, windows: np.ndarray | None = None
+                ) -> float:
         """Fill forces (N, 3) and per-particle energies (N,); returns min r/(a_i + a_j).
         ``delta``: the Lees–Edwards offset [length] (0: plain periodic box); ``virial`` (N,):
         if given, per-particle halves of sum_j z_ij F_x,ij [energy] (the pair part of
-        Pi_xz V)."""
+        Pi_xz V); ``windows`` (W, 3) of (lo, hi, weight) along z: the pair flux through those
+        windows instead (:func:`nanorheo.md._kernels.window_length`; ``x`` wrapped)."""
         nlist.update(x, box, delta=delta)
         if virial is None:
             virial = np.empty(len(x))
@@ -71,4 +77,4 @@ class PairPotential:
                     f"must be >= the WCA range {rcut:.6g} of radius {float(radius.max()):g}")
         return _kernels.pair_forces(x, box.lengths, radius, nlist.start, nlist.neigh, self.kind,
                                     self.params, rcut, shift, forces, energy, float(delta),
-                                    virial)
+                                    virial, NO_WINDOWS if windows is None else windows)

@@ -113,6 +113,14 @@ class ColloidSRDIntegrator(Integrator):
         #: Pi_xz V dt [mass length^2/time], and the number of steps summed
         self.coupling_stress_sum = 0.0
         self.coupling_steps = 0
+        #: z windows (W, 3) of (lo, hi, weight) for the pair stress (:meth:`PairPotential.compute
+        #: <nanorheo.md.potential.PairPotential.compute>`; None: the whole box); a Müller-Plathe
+        #: run sets its two branches (:func:`nanorheo.analysis.viscosity.branch_windows`)
+        self.stress_windows: np.ndarray | None = None
+        #: sum over SRD steps of the pair forces' virial (windowed) times dt [mass length^2/time
+        #: per the windows' weight], and the number of steps summed
+        self.pair_stress_sum = 0.0
+        self.pair_stress_steps = 0
         #: Lees–Edwards: net passes of each colloid upwards through z = Lz (each took U from
         #: its v_x; x and y stay unwrapped)
         self.z_crossings = np.zeros(len(colloids.radius), dtype=np.int64)
@@ -125,6 +133,9 @@ class ColloidSRDIntegrator(Integrator):
         self.srd.attach(sim)
         box = sim.state.box
         col = self.colloids
+        require(self.stress_windows is None or self.srd.lees_edwards is None,
+                "stress_windows", "set", "must be None in a Lees–Edwards box (its pair stress "
+                "is the whole box's)")
         if self.rule == "slip" and not self.srd.angular_momentum:
             warnings.warn("slip colloids with the standard collision: their friction comes out "
                           "~19 % low at R = 2 a0 (the collision does not keep angular momentum; "
@@ -182,7 +193,8 @@ class ColloidSRDIntegrator(Integrator):
             return
         wrapped = wrap_sheared(self.colloids.positions, self._box.lengths, delta)
         self.potential.compute(wrapped, self.colloids.radius, self._box, self.nlist,
-                               self._forces, self._energy, delta, self._virial)
+                               self._forces, self._energy, delta, self._virial,
+                               self.stress_windows)
 
     @property
     def potential_energy(self) -> float:
@@ -306,8 +318,9 @@ class ColloidSRDIntegrator(Integrator):
             col.positions += h * col.velocities
             self._compute_forces(self._offset(t0 + (k + 1) * h))
             col.velocities += 0.5 * h * self._forces * inv_m
-            if sheared:
-                pair_virial += h * float(self._virial.sum())
+            pair_virial += h * float(self._virial.sum())
+        self.pair_stress_sum += pair_virial
+        self.pair_stress_steps += 1
         self.srd.stream(sim, timestep)
         delta_end, le_u = self._offset(t0 + self.dt), self._le_u
         stats = bounce_back(sim.state, col, c0, self.dt, self.rule, self._kT, self._seed,
@@ -350,6 +363,8 @@ class ColloidSRDIntegrator(Integrator):
                 "angular_velocities": c.angular_velocities.copy(), "bounces": self.bounces,
                 "pushed": self.pushed, "coupling_stress_sum": self.coupling_stress_sum,
                 "coupling_steps": self.coupling_steps, "delta": self._delta,
+                "pair_stress_sum": self.pair_stress_sum,
+                "pair_stress_steps": self.pair_stress_steps,
                 "z_crossings": self.z_crossings.copy()}
 
     def load_state_dict(self, state: dict) -> None:
@@ -361,6 +376,8 @@ class ColloidSRDIntegrator(Integrator):
         self.bounces, self.pushed = int(state["bounces"]), int(state["pushed"])
         self.coupling_stress_sum = float(state.get("coupling_stress_sum", 0.0))
         self.coupling_steps = int(state.get("coupling_steps", 0))
+        self.pair_stress_sum = float(state.get("pair_stress_sum", 0.0))
+        self.pair_stress_steps = int(state.get("pair_stress_steps", 0))
         self.z_crossings = np.array(state.get("z_crossings", np.zeros_like(self.z_crossings)),
                                     dtype=np.int64)
         self.srd.positions_changed()

@@ -25,6 +25,8 @@ from nanorheo.analysis.viscosity import (
     LeesEdwardsViscosity,
     Measured,
     MullerPlatheViscosity,
+    PairStressShare,
+    branch_windows,
 )
 from nanorheo.core.box import Box
 from nanorheo.io import checkpoint
@@ -53,6 +55,8 @@ class ShearRun:
     profile: SlabProfile | None
     viscosity: BlockViscosity | None
     coupled: ColloidSRDIntegrator | None = None
+    #: the colloids' pair forces' share of eta (sheared suspensions with a pair potential)
+    pair_stress: PairStressShare | None = None
 
     @property
     def total_steps(self) -> int:
@@ -114,7 +118,16 @@ def build(config: Config, threads: int | None = None) -> ShearRun:
             sim.operations.updaters.append(ProfileThermostat(s.kT, sh.shear_rate))
     if visc is not None:
         sim.operations.computes.append(visc)
-    return ShearRun(config, sim, integ, swapper, profile, visc, coupled)
+    pair_stress = None
+    if coupled is not None and coupled.potential is not None and sh.method in (
+            "muller-plathe", "lees-edwards"):
+        scale = 1.0 / box.volume
+        if sh.method == "muller-plathe":
+            coupled.stress_windows = branch_windows(sh.slabs, sh.exclude, box.lengths)
+            scale = 1.0
+        pair_stress = PairStressShare(coupled, visc, scale)
+        sim.operations.computes.append(pair_stress)
+    return ShearRun(config, sim, integ, swapper, profile, visc, coupled, pair_stress)
 
 
 def _colloid_integrator(config: Config, srd: SRDIntegrator,
@@ -200,6 +213,12 @@ def results(job: ShearRun, status: str = "complete") -> dict:
             out["suspension"] = {"phi": phi, "colloids": len(job.coupled.colloids.radius),
                                  "eta_solvent_theory": th.eta,
                                  **relative_viscosity_theory(phi)}
+        if job.pair_stress is not None:
+            pair = job.pair_stress.viscosity()
+            out["measured"]["pair_viscosity"] = pair.to_dict()
+            out["measured"]["pair_share"] = job.pair_stress.share().to_dict()
+            out["suspension"]["pair_relative_viscosity"] = Measured(
+                pair.value / th.eta, pair.stderr / th.eta, "").to_dict()
         if isinstance(v, LeesEdwardsViscosity):
             out["measured"].update({k: q.to_dict() for k, q in v.parts().items()})
             slope = [np.polyfit(job.profile.centers, b, 1)[0] for b in job.profile.blocks]

@@ -92,11 +92,14 @@ def fit_krieger_dougherty(phi: np.ndarray, eta_r: np.ndarray, err: np.ndarray) -
 
 def _viscosity_point(res: dict) -> dict:
     """The suspension figures of one :func:`nanorheo.studies.srd_shear.run` result: phi,
-    colloids, eta/eta_s with its error, Einstein–Batchelor, wall time."""
+    colloids, eta/eta_s with its error, the pair forces' part of it (NaN without a pair
+    potential), Einstein–Batchelor, wall time."""
     m, s = res["measured"], res["suspension"]
+    pair = s.get("pair_relative_viscosity", {"value": math.nan, "stderr": math.nan})
     return {"phi": s["phi"], "colloids": s["colloids"],
             "eta_r": m["relative_viscosity"]["value"],
             "eta_r_err": m["relative_viscosity"]["stderr"],
+            "eta_r_pair": pair["value"], "eta_r_pair_err": pair["stderr"],
             "einstein_batchelor": s["einstein_batchelor"], "wall_s": res["wall_s"]}
 
 
@@ -191,8 +194,8 @@ def _write_rate(out: Path, result: dict) -> None:
 
     rows = result["points"]
     cols = {k: np.array([r[k] for r in rows]) for k in (
-        "shear_rate", "peclet", "reynolds", "eta_r", "eta_r_err", "profile_shear_rate",
-        "phi", "steps")}
+        "shear_rate", "peclet", "reynolds", "eta_r", "eta_r_err", "eta_r_pair",
+        "eta_r_pair_err", "profile_shear_rate", "phi", "steps")}
     write_table(out / "viscosity_rate.csv", cols)
     x = np.geomspace(cols["peclet"].min() / 1.5, cols["peclet"].max() * 1.5, 50)
     ref = {"Einstein–Batchelor": rows[0]["einstein_batchelor"],
@@ -208,8 +211,9 @@ def _write_viscosity(out: Path, result: dict) -> None:
     from nanorheo.analysis.plots import series_plot
 
     rows = result["points"]
-    cols = {k: np.array([r[k] for r in rows]) for k in ("phi", "eta_r", "eta_r_err",
-                                                        "einstein_batchelor", "shear_rate")}
+    cols = {k: np.array([r[k] for r in rows]) for k in (
+        "phi", "eta_r", "eta_r_err", "eta_r_pair", "eta_r_pair_err", "einstein_batchelor",
+        "shear_rate")}
     write_table(out / "viscosity_phi.csv", cols)
     fit = result["krieger_dougherty_fit"]
     x = np.linspace(0, max(cols["phi"].max(), 0.05) * 1.1, 100)

@@ -271,8 +271,11 @@ def _short_config() -> cfg.Config:
 def _final(job) -> dict:
     st = job.sim.state
     o = np.argsort(st.ids)
-    return {"x": st.positions[o], "v": st.velocities[o], "img": st.images[o],
-            "flux": np.array(job.viscosity.flux)}
+    final = {"x": st.positions[o], "v": st.velocities[o], "img": st.images[o],
+             "flux": np.array(job.viscosity.flux)}
+    if job.pair_stress is not None:
+        final["pair_flux"] = np.array(job.pair_stress.flux)
+    return final
 
 
 def _same(a: dict, b: dict) -> bool:
