@@ -3,9 +3,11 @@
 import tomllib
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from nanorheo import cli
+from nanorheo.core.errors import ConfigError
 from nanorheo.io import config as cfg
 from nanorheo.studies import srd_shear
 
@@ -45,3 +47,18 @@ def test_default_example_is_the_builtin_default():
 def test_suspension_example_designs(path, capsys):
     assert cli.main(["design", "srd", str(path)]) == 0
     assert "dt = " in capsys.readouterr().out
+
+
+def test_resolved_example_is_the_default_at_radius_3():
+    """``suspension_resolved.toml`` is the default suspension scaled to R = 3 a0: box and slabs
+    by 1.5, so it holds the default's colloids at every phi."""
+    from nanorheo.studies.suspension import at_radius
+
+    resolved = cfg.load(EXAMPLES / "suspension_resolved.toml")
+    assert resolved == cfg.parse(at_radius(cfg.DEFAULT, 3.0))
+    default = cfg.default()
+    assert tuple(resolved.system.cells) == (24, 24, 48) and resolved.shear.slabs == 48
+    volume = np.prod(resolved.system.cells) / np.prod(default.system.cells)
+    assert volume == pytest.approx((3.0 / default.colloids.radius) ** 3)
+    with pytest.raises(ConfigError, match="colloids"):
+        at_radius({"system": {"cells": [8, 8, 8]}}, 3.0)

@@ -41,6 +41,21 @@ def config_at(base: dict, phi: float, **sections) -> cfg.Config:
     return cfg.parse(d)
 
 
+def at_radius(base: dict, radius: float) -> dict:
+    """The config dict ``base`` (a suspension) with colloids of ``radius`` [a0] in a box, and
+    profile slabs, scaled by radius / base radius: the same colloids at every phi, each
+    resolved by more collision cells (``examples/suspension_resolved.toml`` is the default at
+    R = 3 a0). Box edges and slab counts are rounded to whole cells."""
+    d, c = copy.deepcopy(base), cfg.parse(base)
+    require(c.colloids is not None, "colloids", None, "must be set to scale a suspension")
+    scale = float(radius) / c.colloids.radius
+    d.setdefault("system", {})["cells"] = [round(n * scale) for n in c.system.cells]
+    d.setdefault("shear", {})["slabs"] = round(c.shear.slabs * scale)
+    d["colloids"]["radius"] = float(radius)
+    cfg.parse(d)  # validate
+    return d
+
+
 def krieger_dougherty(phi, phi_c: float, intrinsic: float = 2.5):
     """eta/eta_s = (1 - phi/phi_c)^(-[eta] phi_c) (Krieger & Dougherty 1959)."""
     return (1.0 - np.asarray(phi) / phi_c) ** (-intrinsic * phi_c)

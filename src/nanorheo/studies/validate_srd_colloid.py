@@ -203,18 +203,21 @@ def diffusion_phi(threads: int | None = None) -> list[Check]:
     return checks
 
 
-def viscosity_phi(threads: int | None = None) -> Check:
+def viscosity_phi(threads: int | None = None, radius: float = 2.0,
+                  name: str = "viscosity-phi") -> Check:
     """eta(phi)/eta_s, phi = 0.05 ... 0.35: within 10 % of Einstein–Batchelor at phi <= 0.1,
     and consistent with Krieger–Dougherty ([eta] = 2.5): phi_c in [0.58, 0.64], and the fit's
     chi^2 one that the right model with these errors reaches at least 1 % of the time
-    (p >= 0.01)."""
-    from nanorheo.studies.suspension import viscosity_vs_phi
+    (p >= 0.01). ``radius`` [a0]: the default suspension scaled to it
+    (:func:`nanorheo.studies.suspension.at_radius`)."""
+    from nanorheo.studies.suspension import at_radius, viscosity_vs_phi
 
-    r = viscosity_vs_phi([0.05, 0.1, 0.15, 0.2, 0.25, 0.3, 0.35], threads=threads)
+    r = viscosity_vs_phi([0.05, 0.1, 0.15, 0.2, 0.25, 0.3, 0.35],
+                         at_radius(cfg.DEFAULT, radius), threads=threads)
     fit, dev = r["krieger_dougherty_fit"], r["einstein_batchelor_max_deviation_dilute"]
     ok = (dev < 0.10 and fit["phi_c_high"] >= 0.58 and fit["phi_c_low"] <= 0.64
           and not fit["at_grid_edge"] and fit["p_value"] >= 0.01)
-    return Check("viscosity-phi", bool(ok),
+    return Check(name, bool(ok),
                  f"max |eta_r/EB - 1| (phi <= 0.1) = {dev:.3f}; phi_c = {fit['phi_c']:.3f} "
                  f"({fit['phi_c_low']:.3f}–{fit['phi_c_high']:.3f}), chi2/dof "
                  f"{fit['chi2_per_dof']:.2f} (p = {fit['p_value']:.2g})",
@@ -245,7 +248,7 @@ def viscosity_methods(steps: int = 60_000, threads: int | None = None) -> Check:
                  "within 2 combined standard errors", detail)
 
 
-LONG = ("diffusion-phi", "viscosity-phi")
+LONG = ("diffusion-phi", "viscosity-phi", "viscosity-phi-R3")
 
 
 def checks(threads: int | None = None) -> dict[str, Callable[[], list[Check] | Check]]:
@@ -275,6 +278,9 @@ def checks(threads: int | None = None) -> dict[str, Callable[[], list[Check] | C
         "viscosity-mp-vs-le": lambda: viscosity_methods(threads=threads),
         "diffusion-phi": lambda: diffusion_phi(threads),
         "viscosity-phi": lambda: viscosity_phi(threads),
+        # the same colloids resolved by 1.5x finer cells (R = 3 a0, 24 x 24 x 48 cells;
+        # ~60 min on one core): the Krieger–Dougherty form that R = 2 a0 misses
+        "viscosity-phi-R3": lambda: viscosity_phi(threads, radius=3.0, name="viscosity-phi-R3"),
     }
 
 
