@@ -109,9 +109,11 @@ def test_design_cli(capsys, tmp_path):
 
 def test_design_resolution():
     """Finer cells (R = 4 a0): a0 = R/4, the model colloid still diffuses at the real D, and the
-    resolution warning (surface friction at R < 4 a0) goes away; bad resolutions are refused."""
+    resolution warning (eta(phi) short of Krieger–Dougherty at R < 3 a0) goes away, from
+    R = 3 a0 on; bad resolutions are refused."""
     s = parse_suspension(PS)
     coarse, fine = design(s), design(s, resolution=4.0)
+    assert not any(w.startswith("R = ") for w in design(s, resolution=3.0).warnings)
     assert fine.a0 == pytest.approx(s.radius / 4) and fine.reduced()["colloid_radius"] == 4.0
     for d in (coarse, fine):  # kT_model / (6 pi eta_model R) = D, whatever a0
         assert d.kT_model / (6 * math.pi * d.eta_model * s.radius) == pytest.approx(

@@ -94,8 +94,8 @@ def _parser() -> argparse.ArgumentParser:
     ds.add_argument("--rule", choices=["srd", "random-axis", "lammps"], default="srd")
     ds.add_argument("--slip", action="store_true", help="match slip Stokes-Einstein (4 pi)")
     ds.add_argument("--resolution", type=float, default=2.0,
-                    help="colloid radius in cells, R/a0 (report: 2; 4 gives the drag within "
-                         "10 %% at 64x the work per physical time)")
+                    help="colloid radius in cells, R/a0 (report: 2; 3 gives eta(phi) the "
+                         "Krieger–Dougherty form at 11x the work per physical time)")
     ds.add_argument("--json", action="store_true")
 
     st = sub.add_parser("study", help="studies over a parameter (tables, plots, JSON)")

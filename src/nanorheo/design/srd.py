@@ -1,7 +1,8 @@
 """Map a physical suspension onto SRD parameters (the report's procedure, section II.2).
 
 Rules (Padding & Louis, PRE 74, 031402 (2006); the LDRD report): cell size a0 = R/2 (the
-``resolution`` R/a0 = 2; finer cells give a more accurate drag at (R/a0)^6 the work); M = 3..6
+``resolution`` R/a0 = 2; R = 3 a0 resolves the suspension's eta(phi) better, at (R/a0)^6
+the work); M = 3..6
 particles per cell; mean free path lambda = 0.6 a0 (> 0.5 a0); SRD fluid mass density equal to
 the solvent's, m_f = rho a0^3 / M; and the SRD time step chosen so that the colloid diffusion
 coefficient of the model, D = kT_model / (6 pi eta_model R), equals the real one. With
@@ -40,10 +41,11 @@ RULES = {
     "Kn": "Knudsen number lambda/R > 0.1: rarefied flow around the colloid (measured drag "
           "0.72 of Stokes at Kn = 0.3, 0.82 at Kn = 0.05; docs/colloids.md)",
     "hierarchy": "time scales out of order: need t_collision < t_sound < t_nu < t_D",
-    "resolution": "colloid radius < 4 a0: the SRD surface friction, in series with the Stokes "
-                  "friction, lowers the no-slip drag (measured 0.83 of Stokes at R = 2 a0, 0.85 "
-                  "at 3 a0, 0.92 at 4 a0, lambda = 0.1 a0; docs/colloids.md); the work per unit "
-                  "of physical time grows as (R/a0)^6",
+    "resolution": "colloid radius < 3 a0: one colloid's drag is Stokes' (0.985 at R = 2 a0, "
+                  "lambda = 0.1 a0), but the suspension's eta(phi) misses the Krieger–Dougherty "
+                  "form ([eta] = 2.17 at R = 2 a0, 2.43 at 3 a0, where [eta] = 2.5 fits with "
+                  "phi_c 0.61; docs/colloids.md, Resolution); the work per unit of physical "
+                  "time grows as (R/a0)^6",
     "slip": "slip colloids: the standard collision, which does not keep angular momentum, "
             "lowers their friction 25-40 % (Theers et al., PRE 93, 032604 (2016)); with "
             "srd.angular_momentum = true and colloids.virtual = false the measured D is 0.91 "
@@ -185,7 +187,7 @@ def design(s: Suspension, M: float = 5.0, mean_free_path: float = 0.6, alpha: fl
         w.append(f"Sc = {tr.Sc:.3g} (model): {RULES['Sc']}")
     if num["Kn"]["model"] > 0.1:
         w.append(f"Kn = {num['Kn']['model']:.3g}: {RULES['Kn']}")
-    if no_slip and resolution < 4.0:
+    if no_slip and resolution < 3.0:
         w.append(f"R = {resolution:g} a0: {RULES['resolution']}")
     if not no_slip:
         w.append(RULES["slip"])
