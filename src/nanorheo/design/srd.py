@@ -43,8 +43,8 @@ RULES = {
     "hierarchy": "time scales out of order: need t_collision < t_sound < t_nu < t_D",
     "resolution": "colloid radius < 3 a0: one colloid's drag is Stokes' (0.985 at R = 2 a0, "
                   "lambda = 0.1 a0), but the suspension's eta(phi) misses the Krieger–Dougherty "
-                  "form ([eta] = 2.17 at R = 2 a0, 2.43 at 3 a0, where [eta] = 2.5 fits with "
-                  "phi_c 0.61; docs/colloids.md, Resolution); the work per unit of physical "
+                  "form (fitted [eta] = 2.13 at R = 2 a0; 2.41 at 3 a0, where [eta] = 2.5 fits "
+                  "with phi_c 0.595; docs/colloids.md, Resolution); the work per unit of physical "
                   "time grows as (R/a0)^6",
     "slip": "slip colloids: the standard collision, which does not keep angular momentum, "
             "lowers their friction 25-40 % (Theers et al., PRE 93, 032604 (2016)); with "
