@@ -47,9 +47,11 @@ def test_couette_between_two_moving_walls():
     dom = channel(maxh=0.5)
     walls = {"bottom": (-1.0, 0.0, 0.0), "top": (1.0, 0.0, 0.0)}
     exact = 2.0 * ng.z - 1.0
+    # one thread: with two, this solve's MinRes took 81–2383 iterations from run to run (and
+    # once, under load, over 20 000); with one, 264 every time (docs/fem.md, "Threads")
     for flow in (solve_stokes(dom, body_force=(0.0, 0.0, 0.0), boundary_velocity=walls,
-                              threads=2),
-                 solve_navier_stokes(dom, viscosity=0.1, boundary_velocity=walls, threads=2)):
+                              threads=1),
+                 solve_navier_stokes(dom, viscosity=0.1, boundary_velocity=walls, threads=1)):
         assert _profile_error(flow, exact) < 1e-8
 
 

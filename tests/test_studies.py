@@ -46,8 +46,9 @@ def test_viscosity_vs_phi_writes_table_plot_json(tmp_path):
     res = suspension.viscosity_vs_phi([0.1, 0.2], TINY, out=tmp_path)
     assert [p["colloids"] for p in res["points"]] == [4, 7]
     table = np.loadtxt(tmp_path / "viscosity_phi.csv", delimiter=",", skiprows=1)
-    assert table.shape == (2, 5)
+    assert table.shape == (2, 7)  # phi, eta_r, its error, the pair part and its error, E-B, rate
     np.testing.assert_allclose(table[:, 1], [p["eta_r"] for p in res["points"]])
+    np.testing.assert_allclose(table[:, 3], [p["eta_r_pair"] for p in res["points"]])
     assert (tmp_path / "viscosity_phi.png").stat().st_size > 1000
     assert json.loads((tmp_path / "viscosity_phi.json").read_text())["points"][1]["phi"] > 0.15
     assert (tmp_path / "phi_0.100" / "results.json").exists()  # each point resumable
@@ -120,12 +121,14 @@ def test_diffusion_cli_rejects_bad_windows(window, message, capsys):
 
 
 def test_viscosity_vs_rate_imposes_the_rates_and_writes_table_plot_json(tmp_path):
-    base = {**TINY, "shear": {"slabs": 12}}
+    # 8 blocks: the profile slope's error has 7 degrees of freedom (with TINY's 2 blocks, one,
+    # and a 4-sigma bound fails 16 % of seeds/platforms)
+    base = {**TINY, "shear": {"slabs": 12}, "run": {**TINY["run"], "blocks": 8}}
     res = suspension.viscosity_vs_rate([0.02, 0.05], 0.15, base, steps=[800, 400], out=tmp_path)
     rows = res["points"]
     assert [r["steps"] for r in rows] == [800, 400]
-    for r in rows:  # the Lees–Edwards flow follows the imposed rate (4 sigma)
-        assert abs(r["profile_shear_rate"] - r["shear_rate"]) < 4 * r["profile_shear_rate_err"]
+    for r in rows:  # the Lees–Edwards flow follows the imposed rate (5 sigma: t_7 p ~ 0.2 %)
+        assert abs(r["profile_shear_rate"] - r["shear_rate"]) < 5 * r["profile_shear_rate_err"]
         # Pe = gamma R^2 / D0 with D0 = kT / (6 pi eta_s R): R = 2, kT = 1
         assert r["peclet"] == pytest.approx(r["shear_rate"] * 4 / r["D0_stokes_einstein"])
     assert rows[1]["peclet"] / rows[0]["peclet"] == pytest.approx(2.5)
