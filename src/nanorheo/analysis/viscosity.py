@@ -298,26 +298,30 @@ class PairStressShare(Operation):
     """The colloids' pair forces' share of a sheared suspension's viscosity.
 
     Per profile block, the pair part of the momentum flux, j_pair = -(pair Pi_xz): the pair
-    virial the integrator (``coupled``) sums every MD sub-step, over the whole box (Lees–Edwards;
-    ``scale`` = 1/V) or over the two Müller-Plathe branches (``coupled.stress_windows`` from
-    :func:`branch_windows`, ``scale`` = 1), with the Irving–Kirkwood flux of pairs that cross
-    the windows' edges. ``viscosity`` (the run's estimator, whose ``flux`` and ``shear_rate``
-    per block it shares) gives eta_pair = <j_pair> / <gamma_dot> and the share
-    <j_pair> / <j> with blocked jackknife errors.
+    virial the integrator (``coupled``) sums every MD sub-step, over the whole box
+    (``windows`` None: Lees–Edwards) or over z windows it is given here (``windows`` from
+    :func:`branch_windows`: the two Müller-Plathe branches, weights already per volume), with
+    the Irving–Kirkwood flux of pairs that cross the windows' edges. ``viscosity`` (the run's
+    estimator, whose ``flux`` and ``shear_rate`` per block it shares) gives
+    eta_pair = <j_pair> / <gamma_dot> and the share <j_pair> / <j> with blocked jackknife
+    errors.
     """
 
     name = "pair_stress"
 
-    def __init__(self, coupled, viscosity, scale: float):
+    def __init__(self, coupled, viscosity, windows: np.ndarray | None = None):
         profile = viscosity.profile
         super().__init__(On(profile.start))
-        self.coupled, self.estimator, self.scale = coupled, viscosity, float(scale)
+        coupled.stress_windows = windows
+        self.coupled, self.estimator = coupled, viscosity
         self.flux: list[float] = []
         self._mark = (0.0, 0)
         profile.on_block.append(self._close_block)  # after the estimator's own block
 
     def attach(self, sim) -> None:
         self._dt = sim.operations.integrator.dt
+        # the plain virial is sum z_ij F_x,ij = Pi_xz V; windowed, the weights hold 1/V
+        self._scale = 1.0 / sim.state.box.volume if self.coupled.stress_windows is None else 1.0
 
     def act(self, sim, timestep: int) -> None:
         self._mark = (self.coupled.pair_stress_sum, self.coupled.pair_stress_steps)
@@ -325,7 +329,7 @@ class PairStressShare(Operation):
     def _close_block(self, timestep: int) -> None:
         s, n = self.coupled.pair_stress_sum, self.coupled.pair_stress_steps
         s0, n0 = self._mark
-        self.flux.append(-self.scale * (s - s0) / (max(n - n0, 1) * self._dt))
+        self.flux.append(-self._scale * (s - s0) / (max(n - n0, 1) * self._dt))
         self._mark = (s, n)
 
     def viscosity(self) -> Measured:

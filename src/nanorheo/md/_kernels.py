@@ -154,6 +154,10 @@ def pair_energy(kind, r, ai, aj, p):
     return u1 + u2, d1 + d2
 
 
+#: the empty windows (W = 0) of :func:`pair_forces`: the plain virial
+NO_WINDOWS = np.zeros((0, 3))
+
+
 @njit(cache=True, inline="always")
 def window_length(z, dz, windows, lz):
     """sign(dz) times the weighted length of the segment from z - dz to z that lies in the

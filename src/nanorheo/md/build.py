@@ -77,8 +77,7 @@ def random_packing(box: Box, radius: float, phi: float | None = None, n: int | N
         nl.update(x, box)
         closest = _kernels.pair_forces(x, box.lengths, grow, nl.start, nl.neigh,
                                        _kernels.KIND_OVERLAP, no_params, 2.0 * grow[0], 0.0,
-                                       force, energy, 0.0, np.empty(n),
-                                       np.zeros((0, 3)))
+                                       force, energy, 0.0, np.empty(n), _kernels.NO_WINDOWS)
         worst = 2.0 * grow[0] * (1.0 - min(closest, 1.0))  # largest overlap [length]
         if worst <= 1e-7 * radius:  # inside the 1e-6 margin: the true spheres do not touch
             break

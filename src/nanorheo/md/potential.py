@@ -17,10 +17,6 @@ FORMS = {"wca": (_kernels.KIND_WCA, ("eps", "sigma_add")),
          "dlvo": (_kernels.KIND_DLVO, ("A_yukawa", "kappa", "A_hamaker", "sigma"))}
 
 
-#: the empty windows (W = 0) of :func:`nanorheo.md._kernels.pair_forces`: the plain virial
-NO_WINDOWS = np.zeros((0, 3))
-
-
 class PairPotential:
     """One pair form for all colloid pairs, cut at ``rcut`` (centre distance) and shifted so
     U(rcut) = 0 (``shift``; the force is not shifted).
@@ -77,4 +73,4 @@ class PairPotential:
                     f"must be >= the WCA range {rcut:.6g} of radius {float(radius.max()):g}")
         return _kernels.pair_forces(x, box.lengths, radius, nlist.start, nlist.neigh, self.kind,
                                     self.params, rcut, shift, forces, energy, float(delta),
-                                    virial, NO_WINDOWS if windows is None else windows)
+                                    virial, _kernels.NO_WINDOWS if windows is None else windows)

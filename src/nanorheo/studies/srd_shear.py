@@ -121,11 +121,9 @@ def build(config: Config, threads: int | None = None) -> ShearRun:
     pair_stress = None
     if coupled is not None and coupled.potential is not None and sh.method in (
             "muller-plathe", "lees-edwards"):
-        scale = 1.0 / box.volume
-        if sh.method == "muller-plathe":
-            coupled.stress_windows = branch_windows(sh.slabs, sh.exclude, box.lengths)
-            scale = 1.0
-        pair_stress = PairStressShare(coupled, visc, scale)
+        windows = (branch_windows(sh.slabs, sh.exclude, box.lengths)
+                   if sh.method == "muller-plathe" else None)
+        pair_stress = PairStressShare(coupled, visc, windows)
         sim.operations.computes.append(pair_stress)
     return ShearRun(config, sim, integ, swapper, profile, visc, coupled, pair_stress)
 
