@@ -48,6 +48,7 @@ BAD = [
     ("run.trajectory_every", -1, "must be in [0, "),
     ("run.trajectory_max_particles", 0, "must be in [1, "),
     ("run.checkpoint_every", -1, "must be in [0, "),
+    ("run.health_every", 0, "must be in [1, "),
 ]
 
 
@@ -107,8 +108,13 @@ def test_unknown_keys_rejected(data, field):
     ({"colloids": {}, "srd": {"collision_period": 2}},
      "srd.collision_period = 2: must be 1 with colloids"),
     ({"srd": {"angular_momentum": True, "thermostat": "profile"}},
-     "srd.thermostat = 'profile': must be 'none', 'mbs' or 'rescale' with "
-     "srd.angular_momentum = true"),
+     "srd.thermostat = 'profile': must be 'mbs' or 'rescale' with srd.angular_momentum = true"),
+    ({"srd": {"angular_momentum": True, "thermostat": "none"}},
+     "srd.thermostat = 'none': must be 'mbs' or 'rescale' with srd.angular_momentum = true "
+     "(the angular-momentum-conserving collision does not keep the energy"),
+    ({"shear": {"method": "lees-edwards"}, "srd": {"thermostat": "none"}},
+     "srd.thermostat = 'none': must not be 'none' with shear.method = 'lees-edwards': the shear "
+     "heats the fluid without bound"),
     ({"srd": {"angular_momentum": True}, "shear": {"method": "couette"}},
      "shear.method = 'couette': must be 'muller-plathe' or 'none' with srd.angular_momentum"),
 ])
@@ -142,6 +148,17 @@ def test_malformed_toml_reports_line(tmp_path):
 def test_missing_file(tmp_path):
     with pytest.raises(ConfigError, match="file not found"):
         cfg.load(tmp_path / "nope.toml")
+
+
+def test_thermostat_left_out_follows_the_shear():
+    """Left out, the thermostat is the one the run needs to hold its temperature: the profile
+    thermostat under Lees–Edwards shear, mbs for SRD+a, none otherwise (energy-conserving)."""
+    assert cfg.parse({"shear": {"method": "lees-edwards"}}).srd.thermostat == "profile"
+    assert cfg.parse({"srd": {"angular_momentum": True}}).srd.thermostat == "mbs"
+    assert cfg.parse({}).srd.thermostat == "none"
+    assert cfg.parse({"shear": {"method": "couette"}}).srd.thermostat == "none"
+    explicit = {"shear": {"method": "lees-edwards"}, "srd": {"thermostat": "mbs"}}
+    assert cfg.parse(explicit).srd.thermostat == "mbs"
 
 
 def test_dt_from_mean_free_path():

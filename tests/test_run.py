@@ -8,7 +8,6 @@ import numpy as np
 import pytest
 
 from nanorheo import cli
-from nanorheo.core.errors import SimulationError
 from nanorheo.io import checkpoint
 from nanorheo.io import config as cfg
 from nanorheo.operation import Operation
@@ -20,7 +19,7 @@ seed = 3
 cells = [6, 6, 12]
 [shear]
 slabs = 12
-swap_period = 2
+swap_period = 6
 [run]
 equilibration_steps = 200
 production_steps = 800
@@ -110,7 +109,7 @@ def test_checkpoint_of_other_config_is_refused(tiny, tmp_path):
     config = cfg.load(tiny)
     srd_shear.run(config, tmp_path, progress=False)
     other = cfg.parse({**config.model_dump(mode="json"), "seed": 4})
-    with pytest.raises(cfg.ConfigError, match="different configuration; use --fresh"):
+    with pytest.raises(cfg.ConfigError, match="holds a run of a different input"):
         srd_shear.run(other, tmp_path, progress=False)
     assert srd_shear.run(other, tmp_path, progress=False, fresh=True)["seed"] == 4
 
@@ -150,7 +149,7 @@ seed = 2
 cells = [10, 10, 12]
 [shear]
 slabs = 12
-swap_period = 2
+swap_period = 6
 [colloids]
 volume_fraction = 0.15
 radius = 2.0
@@ -231,23 +230,6 @@ def test_bench_srd_small_json(capsys):
     res = json.loads(capsys.readouterr().out)
     assert res["particles"] == 5 * 216 and res["steps"] == 5
     assert res["particle_steps_per_s"] > 0 and res["bytes_per_particle"] >= 0
-
-
-def test_log_names_the_first_non_finite_particle(tiny, tmp_path):
-    """A blown-up velocity stops the run with the step and the particle id; the log is kept."""
-    job = srd_shear.build(cfg.load(tiny))
-    from nanorheo.io.table import LogWriter
-
-    job.sim.operations.writers.append(LogWriter(tmp_path / "log.csv", 10))
-    job.sim.run(10, progress=False)
-    job.sim.state.velocities[7, 1] = np.nan
-    with pytest.raises(SimulationError) as err:
-        job.sim.run(10, progress=False)
-    st = job.sim.state
-    lowest = st.ids[~np.isfinite(st.velocities).all(axis=1)].min()
-    assert str(err.value).startswith(f"step 20: non-finite velocities (SRD particle id {lowest} "
-                                     "and "), str(err.value)
-    assert [r["step"] for r in csv.DictReader((tmp_path / "log.csv").open())] == ["10"]
 
 
 def test_bench_with_fewer_threads_than_the_pool_relaunches(capfd):

@@ -7,7 +7,12 @@ import json
 import sys
 from pathlib import Path
 
-from nanorheo.core.errors import NanorheoError
+from nanorheo.core.errors import NanorheoError, SimulationError, require
+from nanorheo.io.paths import describe, input_dir, input_file, output_dir
+
+#: exit codes: bad input, path or machine fault (one-line error); a run stopped by its
+#: health checks or another physical inconsistency (its last checkpoint kept)
+EXIT_INPUT, EXIT_STOPPED = 2, 3
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -26,6 +31,9 @@ def _parser() -> argparse.ArgumentParser:
                    help="ignore an existing checkpoint in --out and start again")
     r.add_argument("--print-config", action="store_true",
                    help="print the full validated input as TOML and exit")
+    r.add_argument("--max-steps", type=int, default=None, metavar="N",
+                   help="stop after N steps (a quick look; status 'partial', the same command "
+                        "again continues)")
 
     t = sub.add_parser("theory", help="transport theory")
     tsub = t.add_subparsers(dest="solver", required=True)
@@ -238,11 +246,17 @@ def _cmd_run(args) -> int:
     out = Path(args.out) if args.out else Path("runs") / (
         Path(args.config).stem if args.config else "default")
     progress = False if args.quiet else None
+    for name in ("threads", "checkpoint_every", "max_steps"):
+        value = getattr(args, name)
+        low = 1 if name != "checkpoint_every" else 0
+        require(value is None or value >= low, "--" + name.replace("_", "-"), value,
+                f"must be an integer >= {low}")
     print(f"nanorheo run: {'built-in default' if not args.config else args.config} -> {out}/",
           file=sys.stderr)
     try:
         res = srd_shear.run(config, out, threads=args.threads, progress=progress,
-                            fresh=args.fresh, checkpoint_every=args.checkpoint_every)
+                            fresh=args.fresh, checkpoint_every=args.checkpoint_every,
+                            max_steps=args.max_steps)
     except KeyboardInterrupt:
         print(f"\ninterrupted: checkpoint and partial results in {out}/ "
               "(run the same command again to resume)", file=sys.stderr)
@@ -252,6 +266,8 @@ def _cmd_run(args) -> int:
 
 
 def _summary(res: dict) -> None:
+    from nanorheo.health import warning_line
+
     m, th = res["measured"], res["theory"]
     print(f"particles {res['particles']}  steps {res['steps']}  wall {res['wall_s']:.1f} s  "
           f"({res['particle_steps_per_s']:.3g} particle-steps/s, {res['threads']} threads)")
@@ -276,6 +292,14 @@ def _summary(res: dict) -> None:
         g = m["shear_rate"]
         print(f"shear rate {g['value']:.4g} ± {g['stderr']:.2g} {g['units']}, "
               f"{m['blocks']} blocks")
+    h = res["health"]
+    print(f"status {res['status']}; health {h['status']}: {len(h['checks'])} checks "
+          f"(docs/health.md), {100 * h.get('cost_share', 0.0):.2f} % of the wall time")
+    for c in h["checks"]:
+        if c["status"] != "ok":
+            print(warning_line(c) if c["status"] == "warn" else
+                  f"FAILED: {c['name']} {c['measured']:.4g} (stop bound {c['stop']:.4g}): "
+                  f"{c['description']}; {c['detail']}")
 
 
 def _cmd_theory(args) -> int:
@@ -381,13 +405,17 @@ def _cmd_design(args) -> int:
 
     table: dict = {}
     if args.config:
+        path = input_file(args.config, "config")
         try:
-            with open(args.config, "rb") as f:
-                table = dict(tomllib.load(f).get("suspension", {}))
-        except FileNotFoundError:
-            raise NanorheoError(f"config = {args.config!r}: file not found") from None
+            table = tomllib.loads(path.read_bytes().decode("utf-8")).get("suspension", {})
+        except UnicodeDecodeError as err:
+            raise NanorheoError(f"config = {args.config!r}: is not UTF-8 text "
+                                f"({err.reason})") from None
         except tomllib.TOMLDecodeError as err:
             raise NanorheoError(f"config = {args.config!r}: malformed TOML: {err}") from None
+        if not isinstance(table, dict):
+            raise NanorheoError(f"config = {args.config!r}: [suspension] must be a table")
+        table = dict(table)
     for key in (*QUANTITIES, "solvent", "phi", "shear_rates"):
         value = getattr(args, key, None)
         if value is not None:
@@ -433,7 +461,7 @@ def _study_fem(args) -> int:
     if args.study == "pair-shear":
         from nanorheo.studies import sphere_pair_shear
 
-        out = Path(args.out) if args.out else Path("runs") / "pair-shear"
+        out = output_dir(args.out or Path("runs") / "pair-shear", "--out")
         res = sphere_pair_shear.pair_in_shear(separation=args.separation, offset=args.offset,
                                               dt=args.dt, threads=args.threads, out=out,
                                               echo=print)
@@ -445,7 +473,7 @@ def _study_fem(args) -> int:
         return 0
     if args.study == "sphere-drag":
         reynolds = _numbers(args.re, "--re")
-        out = Path(args.out) if args.out else Path("runs") / "sphere-drag"
+        out = output_dir(args.out or Path("runs") / "sphere-drag", "--out")
         w = args.half_width
         res = sphere_drag.sphere_drag(reynolds, out=out, threads=args.threads, echo=print,
                                       half_width=w, upstream=w, downstream=2 * w,
@@ -465,7 +493,7 @@ def _study_fem(args) -> int:
                   f"{p['mean_pressure_gradient_x']:.10f}")
         return 0
     fractions = _numbers(args.c, "--c")
-    out = Path(args.out) if args.out else Path("runs") / "drag-array"
+    out = output_dir(args.out or Path("runs") / "drag-array", "--out")
     res = drag_array.drag_vs_volume_fraction(fractions, maxh=args.maxh, method=args.method,
                                              out=out, threads=args.threads, echo=print,
                                              element=args.element)
@@ -488,7 +516,6 @@ def _base_config(path: str | None) -> dict | None:
 
 
 def _study_rate(args) -> int:
-    from nanorheo.core.errors import require
     from nanorheo.studies import suspension
 
     rates = _numbers(args.rates, "--rates")
@@ -498,7 +525,7 @@ def _study_rate(args) -> int:
             f"must be one number or one per rate ({len(rates)})")
     require(min(steps) >= 1000, "--steps", args.steps, "must be >= 1000")
     base = _base_config(args.config)
-    out = Path(args.out) if args.out else Path("runs") / args.study
+    out = output_dir(args.out or Path("runs") / args.study, "--out")
     res = suspension.viscosity_vs_rate(rates, args.phi, base,
                                        steps[0] if len(steps) == 1 else steps, out, args.threads)
     print(f"{'rate':>9s} {'Pe':>7s} {'eta/eta_s':>10s} {'stderr':>8s} {'pair':>8s} "
@@ -507,11 +534,19 @@ def _study_rate(args) -> int:
         print(f"{r['shear_rate']:9.5f} {r['peclet']:7.3f} {r['eta_r']:10.4f} "
               f"{r['eta_r_err']:8.4f} {r['eta_r_pair']:8.4f} {r['eta_r_pair_err']:8.4f} "
               f"{r['steps']:8d}")
+    _point_health(res["points"], "shear_rate")
     t = res["shear_thinning"]
     print(f"phi = {res['points'][0]['phi']:.4f}: d(eta/eta_s)/d log10(Pe) = "
           f"{t['slope_per_decade']:.3f} ± {t['slope_per_decade_err']:.3f} (< 0: shear thinning)")
     print(f"tables, plots and JSON in {out}/", file=sys.stderr)
     return 0
+
+
+def _point_health(points: list[dict], key: str) -> None:
+    """One WARNING line per study point whose run's health is not ok."""
+    for p in points:
+        for line in p.get("health_warnings", []):
+            print(f"{key} {p[key]:.4g}: {line}")
 
 
 def _study_viscosity_k(args) -> int:
@@ -537,7 +572,6 @@ def _study_viscosity_k(args) -> int:
 
 
 def _study_pair_squeeze(args) -> int:
-    from nanorheo.core.errors import require
     from nanorheo.srd.coupled import VIRTUAL_DENSITY_RATIO
     from nanorheo.studies import pair_squeeze
 
@@ -564,7 +598,6 @@ def _study_pair_squeeze(args) -> int:
 
 
 def _cmd_study(args) -> int:
-    from nanorheo.core.errors import require
     from nanorheo.io import config as cfg
     from nanorheo.studies import suspension
 
@@ -584,7 +617,8 @@ def _cmd_study(args) -> int:
     default = cfg.DEFAULT if args.study == "viscosity-phi" else suspension.DIFFUSION_BASE
     for phi in phis:  # validate every point before the first long run
         suspension.config_at(base or default, phi)
-    out = Path(args.out) if args.out else Path("runs") / args.study
+    if not getattr(args, "refit", None):
+        out = output_dir(args.out or Path("runs") / args.study, "--out")
     if args.study == "viscosity-phi":
         res = suspension.viscosity_vs_phi(phis, base, args.steps, out, args.threads)
         print(f"{'phi':>7s} {'eta/eta_s':>10s} {'stderr':>8s} {'pair':>8s} {'stderr':>8s} "
@@ -593,6 +627,7 @@ def _cmd_study(args) -> int:
             print(f"{r['phi']:7.4f} {r['eta_r']:10.4f} {r['eta_r_err']:8.4f} "
                   f"{r['eta_r_pair']:8.4f} {r['eta_r_pair_err']:8.4f} "
                   f"{r['einstein_batchelor']:7.4f}")
+        _point_health(res["points"], "phi")
         f = res["krieger_dougherty_fit"]
         print(f"Krieger–Dougherty fit: phi_c = {f['phi_c']:.3f} "
               f"({f['phi_c_low']:.3f}–{f['phi_c_high']:.3f}), chi2/dof {f['chi2_per_dof']:.2f} "
@@ -613,8 +648,9 @@ def _cmd_study(args) -> int:
         window = suspension.check_window(window, "--window")
         require(args.blocks >= 2, "--blocks", args.blocks, "must be >= 2")
         if args.refit:
-            out = Path(args.out) if args.out else (
-                Path(args.refit) / f"window_{window[0]:g}-{window[1]:g}")
+            input_dir(args.refit, "--refit")
+            out = output_dir(args.out or Path(args.refit) / f"window_{window[0]:g}-"
+                             f"{window[1]:g}", "--out")
             res = suspension.refit_diffusion(args.refit, window, args.blocks, base, out)
         else:
             res = suspension.diffusion_vs_phi(phis, base, args.steps, args.steps_dilute,
@@ -647,9 +683,17 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     try:
         return commands[args.command](args)
+    except SimulationError as err:  # the run left its physical state: its results are not
+        print(f"nanorheo: stopped: {err}", file=sys.stderr)  # to be trusted
+        return EXIT_STOPPED
     except NanorheoError as err:
         print(f"nanorheo: error: {err}", file=sys.stderr)
-        return 2
+        return EXIT_INPUT
+    except OSError as err:  # a fault of the machine during the run: disk full, lost mount
+        where = f"{err.filename}: " if err.filename else ""
+        print(f"nanorheo: error: {where}{describe(err)} (files are written atomically: the "
+              "last checkpoint and results are intact)", file=sys.stderr)
+        return EXIT_INPUT
 
 
 if __name__ == "__main__":

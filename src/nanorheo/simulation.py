@@ -46,6 +46,14 @@ class Simulation:
         self._wall_before = 0.0  # wall time of finished run() calls [s]
         self._run_started: float | None = None
         self._attached: set[int] = set()
+        self._bar: _ProgressBar | None = None
+
+    def notify(self, line: str) -> None:
+        """Show a one-line message (a health warning) above the progress bar, or on stderr."""
+        if self._bar is not None:
+            self._bar.note(line)
+        else:
+            print(line, file=sys.stderr, flush=True)
 
     @property
     def wall_time(self) -> float:
@@ -83,7 +91,8 @@ class Simulation:
         if progress is None:
             progress = sys.stderr.isatty()
         ops = self.operations
-        bar = _ProgressBar(int(steps), description) if progress and steps > 0 else None
+        bar = self._bar = (_ProgressBar(int(steps), description) if progress and steps > 0
+                           else None)
         t0 = self._run_started = time.perf_counter()
         try:
             for _ in range(int(steps)):
@@ -104,6 +113,7 @@ class Simulation:
         finally:
             self._wall_before += time.perf_counter() - t0
             self._run_started = None
+            self._bar = None
             if bar is not None:
                 bar.close()
             for op in ops.all():
@@ -129,6 +139,7 @@ class _ProgressBar:
                                   TimeRemainingColumn(), transient=False,
                                   console=Console(stderr=True))
         self._task = self._progress.add_task(description, total=total)
+        self._description = description
         self._pending = 0
         self._last = time.perf_counter()
         self._progress.start()
@@ -139,6 +150,11 @@ class _ProgressBar:
         if now - self._last > 0.2:
             self._progress.advance(self._task, self._pending)
             self._pending, self._last = 0, now
+
+    def note(self, line: str) -> None:
+        """Print ``line`` above the bar and mark the bar's description."""
+        self._progress.console.print(line, markup=False, highlight=False)
+        self._progress.update(self._task, description=f"{self._description} [WARNING]")
 
     def close(self) -> None:
         self._progress.advance(self._task, self._pending)

@@ -71,3 +71,34 @@ def transverse_currents(x, v, lengths, n_max, nchunks, out):
                     e *= e1
     for ch in range(nchunks):
         out += part[ch]
+
+
+@njit(cache=True)
+def slab_peculiar(x, v, lz, nslabs, means):
+    """Velocities relative to their slab mean (slabs along z of ``x``): writes the mean
+    velocity of each slab into ``means`` (nslabs, 3) and returns (sum over particles of
+    |v - mean|^2, degrees of freedom 3 (N - occupied slabs)). Serial: the sum order, hence
+    the result, is fixed."""
+    n = x.shape[0]
+    counts = np.zeros(nslabs, dtype=np.int64)
+    sums = np.zeros((nslabs, 3))
+    squares = np.zeros((nslabs, 3))
+    scale = nslabs / lz
+    for i in range(n):
+        k = min(max(int(math.floor(x[i, 2] * scale)), 0), nslabs - 1)
+        counts[k] += 1
+        for d in range(3):
+            sums[k, d] += v[i, d]
+            squares[k, d] += v[i, d] * v[i, d]
+    total = 0.0
+    occupied = 0
+    for k in range(nslabs):
+        for d in range(3):
+            means[k, d] = 0.0
+        if counts[k] == 0:
+            continue
+        occupied += 1
+        for d in range(3):
+            means[k, d] = sums[k, d] / counts[k]
+            total += squares[k, d] - sums[k, d] * means[k, d]
+    return total, 3 * (n - occupied)

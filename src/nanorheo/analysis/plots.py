@@ -2,9 +2,19 @@
 
 from __future__ import annotations
 
+import io
 from pathlib import Path
 
 import numpy as np
+
+from nanorheo.io.files import atomic_write_bytes
+
+
+def save_figure(fig, path: str | Path) -> None:
+    """Save a matplotlib figure atomically (format from the suffix)."""
+    buf = io.BytesIO()
+    fig.savefig(buf, format=Path(path).suffix.lstrip(".") or "png")
+    atomic_write_bytes(path, buf.getvalue())
 
 
 def profile_plot(path: str | Path, z: np.ndarray, v: np.ndarray, err: np.ndarray,
@@ -24,7 +34,7 @@ def profile_plot(path: str | Path, z: np.ndarray, v: np.ndarray, err: np.ndarray
     ax.set_title(title, fontsize=9)
     ax.legend(frameon=False)
     fig.tight_layout()
-    fig.savefig(path)
+    save_figure(fig, path)
     plt.close(fig)
 
 
@@ -49,7 +59,7 @@ def series_plot(path: str | Path, x: np.ndarray, y: np.ndarray, err: np.ndarray,
     ax.set_ylabel(ylabel)
     ax.legend(frameon=False, fontsize=8)
     fig.tight_layout()
-    fig.savefig(path)
+    save_figure(fig, path)
     plt.close(fig)
 
 
@@ -71,5 +81,5 @@ def convergence_plot(path: str | Path, h: np.ndarray, error: np.ndarray, order: 
     ax.set_ylabel("relative error of K")
     ax.legend(frameon=False, fontsize=8)
     fig.tight_layout()
-    fig.savefig(path)
+    save_figure(fig, path)
     plt.close(fig)

@@ -15,6 +15,7 @@ from typing import Literal
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
 from nanorheo.core.errors import ConfigError
+from nanorheo.io.paths import describe, input_file
 
 
 class _Section(BaseModel):
@@ -48,7 +49,9 @@ class SRDConfig(_Section):
     mean_free_path: float = Field(0.1, gt=0, le=10.0,
                                   description="lambda/a0 = dt sqrt(kT/m)/a0; sets dt")
     shift: bool = True
-    thermostat: Literal["none", "mbs", "rescale", "profile"] = "none"
+    thermostat: Literal["none", "mbs", "rescale", "profile"] = Field(
+        "none", description="left out: 'profile' with Lees–Edwards shear, 'mbs' with "
+        "angular_momentum, else 'none' (Config.default_thermostat)")
     collision_period: int = Field(1, ge=1, le=1000, description="streaming steps per collision")
     sort_every: int = Field(20, ge=0, le=10**6, description="collisions between sorts (0: never)")
     angular_momentum: bool = Field(False, description="angular-momentum-conserving collision "
@@ -61,9 +64,12 @@ class SRDConfig(_Section):
         if not self.shift and self.mean_free_path < 0.5:
             raise ConfigError("srd.shift", self.shift,
                               "must be true when srd.mean_free_path < 0.5 (Galilean invariance)")
-        if self.angular_momentum and self.thermostat not in ("none", "mbs", "rescale"):
+        if self.angular_momentum and self.thermostat not in ("mbs", "rescale"):
             raise ConfigError("srd.thermostat", self.thermostat,
-                              "must be 'none', 'mbs' or 'rescale' with "
+                              "must be 'mbs' or 'rescale' with srd.angular_momentum = true (the "
+                              "angular-momentum-conserving collision does not keep the energy: "
+                              "without a thermostat the fluid heats)" if self.thermostat ==
+                              "none" else "must be 'mbs' or 'rescale' with "
                               "srd.angular_momentum = true")
         return self
 
@@ -149,6 +155,8 @@ class RunConfig(_Section):
     trajectory_max_particles: int = Field(2000, ge=1, le=10**9,
                                           description="particles written per frame (first ids)")
     checkpoint_every: int = Field(50000, ge=0, le=10**9, description="0: only at the end")
+    health_every: int = Field(100, ge=1, le=10**9, description="steps between health samples "
+                                                               "(docs/health.md)")
 
     @model_validator(mode="after")
     def _blocks(self):
@@ -171,6 +179,18 @@ class Config(_Section):
     shear: ShearConfig = ShearConfig()
     colloids: ColloidConfig | None = Field(None, description="none: pure SRD solvent")
     run: RunConfig = RunConfig()
+
+    @model_validator(mode="before")
+    @classmethod
+    def _thermostat_default(cls, data):
+        """Fill ``srd.thermostat`` when left out: see :func:`default_thermostat`."""
+        if isinstance(data, dict) and isinstance(data.get("srd", {}), dict) and \
+                "thermostat" not in data.get("srd", {}):
+            shear, srd = data.get("shear", {}), data.get("srd", {})
+            method = shear.get("method") if isinstance(shear, dict) else None
+            data = {**data, "srd": {**srd, "thermostat": default_thermostat(
+                method, srd.get("angular_momentum") is True)}}
+        return data
 
     @model_validator(mode="after")
     def _geometry(self):
@@ -205,6 +225,11 @@ class Config(_Section):
         if self.srd.thermostat == "profile" and self.shear.method != "lees-edwards":
             raise ConfigError("srd.thermostat", "profile",
                               "needs shear.method = 'lees-edwards' (the imposed flow profile)")
+        if self.shear.method == "lees-edwards" and self.srd.thermostat == "none":
+            raise ConfigError("srd.thermostat", "none",
+                              "must not be 'none' with shear.method = 'lees-edwards': the shear "
+                              "heats the fluid without bound and the heat reads as viscosity; "
+                              "leave it out (the profile thermostat) or use 'profile'")
         if self.shear.method == "lees-edwards" and self.srd.collision_period != 1:
             raise ConfigError("srd.collision_period", self.srd.collision_period,
                               "must be 1 with shear.method = 'lees-edwards'")
@@ -216,6 +241,17 @@ class Config(_Section):
         s = self.system
         return self.srd.mean_free_path * s.a0 / math.sqrt(s.kT / s.mass) / \
             self.srd.collision_period
+
+
+def default_thermostat(method: str | None, angular_momentum: bool) -> str:
+    """The thermostat of a run whose input leaves ``srd.thermostat`` out: ``"profile"`` for
+    Lees–Edwards shear (the shear's heat leaves relative to the imposed flow, without touching
+    the collisions; without one the fluid heats without bound), ``"mbs"`` for SRD+a (its
+    collision does not keep the energy), else ``"none"`` (the SRD collision and the
+    Müller-Plathe swaps keep the energy exactly)."""
+    if method == "lees-edwards":
+        return "profile"
+    return "mbs" if angular_momentum else "none"
 
 
 def _allowed_range(loc: tuple) -> str | None:
@@ -275,13 +311,16 @@ def parse(data: dict) -> Config:
 
 def load(path: str | Path) -> Config:
     """Read and validate a TOML file; malformed TOML is reported with its line number."""
-    path = Path(path)
-    if not path.is_file():
-        raise ConfigError("config", str(path), "file not found")
+    path = input_file(path, "config")
     try:
-        data = tomllib.loads(path.read_text())
+        data = tomllib.loads(path.read_bytes().decode("utf-8"))
+    except UnicodeDecodeError as err:
+        raise ConfigError("config", str(path), f"is not UTF-8 text ({err.reason} at byte "
+                          f"{err.start})") from None
     except tomllib.TOMLDecodeError as err:
         raise ConfigError("config", str(path), f"malformed TOML: {err}") from None
+    except OSError as err:
+        raise ConfigError("config", str(path), f"cannot be read ({describe(err)})") from None
     return parse(data)
 
 

@@ -45,3 +45,9 @@ def jsonable(obj):
 def atomic_write_json(path: str | Path, obj) -> None:
     """Atomically write ``obj`` as indented JSON (numpy types converted, NaN as null)."""
     atomic_write_bytes(path, (json.dumps(jsonable(obj), indent=2) + "\n").encode())
+
+
+def append_line(path: str | Path, line: str) -> None:
+    """Append one line to a text log (the run's event log: starts, warnings, stops)."""
+    with open(path, "a", encoding="utf-8") as f:
+        f.write(line.rstrip("\n") + "\n")

@@ -3,11 +3,12 @@
 from __future__ import annotations
 
 import csv
+import io
 from pathlib import Path
 
 import numpy as np
 
-from nanorheo.core.errors import SimulationError
+from nanorheo.io.files import atomic_write_bytes
 from nanorheo.operation import Operation
 
 
@@ -35,16 +36,21 @@ class LogWriter(Operation):
         self._open(sim.timestep)
 
     def _open(self, after_step: int) -> None:
+        """Rewrite the log (atomically) with its rows up to ``after_step`` (a row cut short by
+        a crash is dropped), then append."""
         rows = []
         if after_step > 0 and self.path.exists():
-            with self.path.open() as f:
+            with self.path.open(newline="") as f:
                 rows = [r for r in csv.reader(f)][1:]
-            rows = [r for r in rows if r and int(r[0]) <= after_step]
-        self._file = self.path.open("w", newline="")
+            rows = [r for r in rows if len(r) == len(self.columns) and r[0].isdigit()
+                    and int(r[0]) <= after_step]
+        buf = io.StringIO(newline="")
+        writer = csv.writer(buf)
+        writer.writerow(self.columns)
+        writer.writerows(rows)
+        atomic_write_bytes(self.path, buf.getvalue().encode())
+        self._file = self.path.open("a", newline="")
         self._writer = csv.writer(self._file)
-        self._writer.writerow(self.columns)
-        self._writer.writerows(rows)
-        self._file.flush()
 
     def act(self, sim, timestep: int) -> None:
         st = sim.state
@@ -59,10 +65,6 @@ class LogWriter(Operation):
             kinetic += 0.5 * float((col.mass[:, None] * col.velocities**2).sum()
                                    + (col.inertia[:, None] * col.angular_velocities**2).sum())
             col_kT, pushed = col.temperature(), integ.pushed
-        if not np.isfinite(kinetic):
-            self._file.flush()
-            raise SimulationError(f"step {timestep}: non-finite velocities ({_first_bad(sim)}); "
-                                  "the log up to here is kept")
         self._writer.writerow([timestep, f"{sim.time:.10g}", f"{st.temperature():.10g}",
                                *(f"{x:.10g}" for x in p), f"{kinetic:.12g}",
                                f"{swapped:.10g}", f"{col_kT:.6g}", pushed,
@@ -74,22 +76,10 @@ class LogWriter(Operation):
             self._file.flush()
 
 
-def _first_bad(sim) -> str:
-    """Names the particle of lowest id (SRD, else colloid index) with a non-finite velocity."""
-    st = sim.state
-    bad = np.flatnonzero(~np.isfinite(st.velocities).all(axis=1))
-    if len(bad):
-        return f"SRD particle id {int(st.ids[bad].min())} and {len(bad) - 1} more"
-    col = getattr(sim.operations.integrator, "colloids", None)
-    if col is not None:
-        bad = np.flatnonzero(~np.isfinite(col.velocities).all(axis=1))
-        if len(bad):
-            return f"colloid {int(bad[0])} and {len(bad) - 1} more"
-    return "angular velocities"
-
-
 def write_table(path: str | Path, columns: dict[str, np.ndarray]) -> None:
-    """Write equal-length columns as a CSV table with a header row."""
+    """Write equal-length columns as a CSV table with a header row (atomically)."""
     names = list(columns)
     data = np.column_stack([np.asarray(columns[n], dtype=np.float64) for n in names])
-    np.savetxt(path, data, delimiter=",", header=",".join(names), comments="", fmt="%.10g")
+    buf = io.StringIO()
+    np.savetxt(buf, data, delimiter=",", header=",".join(names), comments="", fmt="%.10g")
+    atomic_write_bytes(path, buf.getvalue().encode())

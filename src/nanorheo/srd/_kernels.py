@@ -41,14 +41,21 @@ def _outside(x, L):
 
 @njit(cache=True, inline="always")
 def wrap_coordinate(xn, L):
-    """Wrap one coordinate into [0, L); returns (x, image increment)."""
+    """Wrap one coordinate into [0, L); returns (x, image increment). A coordinate that cannot
+    be wrapped (NaN, inf, or so large that the wrap loses it to rounding) is set to 0 with no
+    increment, so no kernel indexes outside its cells; the run's health checks report the
+    state (its temperature or its non-finite velocities)."""
     if xn >= L or xn < 0.0:
         f = math.floor(xn / L)
         xn -= f * L
         if xn >= L:  # rounding when xn is a tiny negative number
             xn -= L
             f += 1.0
+        if not (0.0 <= xn < L and abs(f) < 2.0**62):
+            return 0.0, 0
         return xn, int(f)
+    if xn != xn:  # NaN
+        return 0.0, 0
     return xn, 0
 
 

@@ -29,7 +29,7 @@ import warnings
 import numpy as np
 
 from nanorheo.core import rng
-from nanorheo.core.errors import require
+from nanorheo.core.errors import SimulationError, require
 from nanorheo.md.build import check_no_overlap
 from nanorheo.md.nlist import NeighborList
 from nanorheo.md.potential import PairPotential
@@ -109,6 +109,9 @@ class ColloidSRDIntegrator(Integrator):
         self.dt = srd.dt
         self.bounces = 0
         self.pushed = 0
+        #: the smallest colloid centre distance / (a_i + a_j) of any force computation so far
+        #: (< 1: overlapping cores)
+        self.closest = math.inf
         #: Lees–Edwards: sum over SRD steps of the bounces' and the pair forces' share of
         #: Pi_xz V dt [mass length^2/time], and the number of steps summed
         self.coupling_stress_sum = 0.0
@@ -192,9 +195,15 @@ class ColloidSRDIntegrator(Integrator):
         if self.potential is None or self._box is None:
             return
         wrapped = wrap_sheared(self.colloids.positions, self._box.lengths, delta)
-        self.potential.compute(wrapped, self.colloids.radius, self._box, self.nlist,
-                               self._forces, self._energy, delta, self._virial,
-                               self.stress_windows)
+        closest = self.potential.compute(wrapped, self.colloids.radius, self._box, self.nlist,
+                                         self._forces, self._energy, delta, self._virial,
+                                         self.stress_windows)
+        self.closest = min(self.closest, closest)
+
+    @property
+    def forces(self) -> np.ndarray:
+        """Pair forces on the colloids (n, 3) [force]."""
+        return self._forces
 
     @property
     def potential_energy(self) -> float:
@@ -321,6 +330,7 @@ class ColloidSRDIntegrator(Integrator):
             pair_virial += h * float(self._virial.sum())
         self.pair_stress_sum += pair_virial
         self.pair_stress_steps += 1
+        self._check_step(col.positions - c0, timestep)
         self.srd.stream(sim, timestep)
         delta_end, le_u = self._offset(t0 + self.dt), self._le_u
         stats = bounce_back(sim.state, col, c0, self.dt, self.rule, self._kT, self._seed,
@@ -335,6 +345,19 @@ class ColloidSRDIntegrator(Integrator):
         if stats.bounces or stats.pushed or sheared:
             self.srd.positions_changed(stats.moved)
             self._compute_forces(delta_end)  # the bounce moved the colloids a little
+
+    def _check_step(self, moved: np.ndarray, timestep: int) -> None:
+        """Stop before the solvent meets a colloid that moved more than its radius (or to
+        NaN) in one SRD step: the bounce-back geometry assumes small steps, and what follows
+        such a step is an MD blow-up, not a trajectory."""
+        d2 = np.einsum("ij,ij->i", moved, moved)
+        bad = ~(d2 <= self.colloids.radius**2)
+        if bad.any():
+            i = int(np.flatnonzero(bad)[0])
+            raise SimulationError(
+                f"step {timestep}: colloid {i} moved {math.sqrt(d2[i]):.4g} in one SRD step, "
+                f"more than its radius {self.colloids.radius[i]:g} (an MD blow-up: lower "
+                "srd.mean_free_path, raise colloids.md_steps or soften the potential)")
 
     def _remap_colloids(self, delta: float, le_u: float) -> None:
         """Colloids that left through the sheared z boundary re-enter in the image frame:
@@ -365,7 +388,7 @@ class ColloidSRDIntegrator(Integrator):
                 "coupling_steps": self.coupling_steps, "delta": self._delta,
                 "pair_stress_sum": self.pair_stress_sum,
                 "pair_stress_steps": self.pair_stress_steps,
-                "z_crossings": self.z_crossings.copy()}
+                "z_crossings": self.z_crossings.copy(), "closest": self.closest}
 
     def load_state_dict(self, state: dict) -> None:
         self.srd.load_state_dict({k[4:]: v for k, v in state.items() if k.startswith("srd_")})
@@ -382,3 +405,4 @@ class ColloidSRDIntegrator(Integrator):
                                     dtype=np.int64)
         self.srd.positions_changed()
         self._compute_forces(float(state.get("delta", 0.0)))
+        self.closest = float(state.get("closest", self.closest))

@@ -71,8 +71,18 @@ class ProfileThermostat(Operation):
         require(kT > 0, "system.kT", kT, "must be > 0")
         super().__init__(int(period))
         self.kT, self.rate = float(kT), float(shear_rate)
+        #: kinetic energy taken out so far [energy] (for the run's energy budget)
+        self.heat = 0.0
 
     def act(self, sim, timestep: int) -> None:
         st = sim.state
-        profile_rescale(st.positions, st.velocities, self.rate, st.box.Lz,
-                        self.kT / st.species[0].mass, SUM_CHUNKS)
+        f = profile_rescale(st.positions, st.velocities, self.rate, st.box.Lz,
+                            self.kT / st.species[0].mass, SUM_CHUNKS)
+        # the relative kinetic energy went from 3/2 (N - 1) kT / f^2 to 3/2 (N - 1) kT
+        self.heat += 1.5 * (st.N - 1) * self.kT * (1.0 / (f * f) - 1.0)
+
+    def state_dict(self) -> dict:
+        return {"heat": self.heat}
+
+    def load_state_dict(self, state: dict) -> None:
+        self.heat = float(state["heat"])

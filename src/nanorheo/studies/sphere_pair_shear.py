@@ -22,6 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
+from nanorheo.analysis.plots import save_figure
 from nanorheo.core.errors import require
 from nanorheo.fem.mesh import channel
 from nanorheo.fem.mobility import free_sphere_motion
@@ -159,6 +160,6 @@ def _write(out: Path, result: dict) -> None:
     ax.set_ylabel("z-separation / a")
     ax.legend(frameon=False, fontsize=8)
     fig.tight_layout()
-    fig.savefig(out / "pair_trajectory.png")
+    save_figure(fig, out / "pair_trajectory.png")
     plt.close(fig)
     atomic_write_json(out / "pair_trajectory.json", result)

@@ -29,9 +29,12 @@ from nanorheo.analysis.viscosity import (
     branch_windows,
 )
 from nanorheo.core.box import Box
+from nanorheo.core.errors import ConfigError, SimulationError
+from nanorheo.health import HealthMonitor
 from nanorheo.io import checkpoint
 from nanorheo.io.config import Config
-from nanorheo.io.files import atomic_write_json
+from nanorheo.io.files import append_line, atomic_write_json
+from nanorheo.io.paths import output_dir
 from nanorheo.md.build import random_packing, volume_fraction
 from nanorheo.md.potential import PairPotential
 from nanorheo.simulation import Simulation
@@ -39,6 +42,7 @@ from nanorheo.srd import SRDIntegrator, theory
 from nanorheo.srd.build import fluid_around, random_fluid
 from nanorheo.srd.colloids import Colloids
 from nanorheo.srd.coupled import ColloidSRDIntegrator
+from nanorheo.srd.health import srd_checks
 from nanorheo.srd.lees_edwards import LeesEdwards, ProfileThermostat
 from nanorheo.srd.shear import MullerPlathe
 from nanorheo.srd.walls import Walls
@@ -57,6 +61,8 @@ class ShearRun:
     coupled: ColloidSRDIntegrator | None = None
     #: the colloids' pair forces' share of eta (sheared suspensions with a pair potential)
     pair_stress: PairStressShare | None = None
+    #: the run's health checks (:mod:`nanorheo.health`)
+    health: HealthMonitor | None = None
 
     @property
     def total_steps(self) -> int:
@@ -67,7 +73,8 @@ class ShearRun:
 def fingerprint(config: Config) -> str:
     """Hash of everything that determines the trajectory (not output intervals)."""
     d = config.model_dump(mode="json")
-    for k in ("log_every", "trajectory_every", "trajectory_max_particles", "checkpoint_every"):
+    for k in ("log_every", "trajectory_every", "trajectory_max_particles", "checkpoint_every",
+              "health_every"):
         d["run"].pop(k)
     return hashlib.sha256(json.dumps(d, sort_keys=True).encode()).hexdigest()[:16]
 
@@ -101,7 +108,7 @@ def build(config: Config, threads: int | None = None) -> ShearRun:
         sim.operations.integrator = coupled
     else:
         sim.operations.integrator = integ
-    swapper = profile = visc = None
+    swapper = profile = visc = thermostat = None
     if sh.method != "none":
         profile = SlabProfile(sh.slabs, r.sample_every, r.equilibration_steps,
                               r.production_steps // r.blocks)
@@ -115,7 +122,8 @@ def build(config: Config, threads: int | None = None) -> ShearRun:
     elif sh.method == "lees-edwards":
         visc = LeesEdwardsViscosity(integ, profile, r.sample_every, coupled)
         if c.thermostat == "profile":
-            sim.operations.updaters.append(ProfileThermostat(s.kT, sh.shear_rate))
+            thermostat = ProfileThermostat(s.kT, sh.shear_rate)
+            sim.operations.updaters.append(thermostat)
     if visc is not None:
         sim.operations.computes.append(visc)
     pair_stress = None
@@ -125,7 +133,12 @@ def build(config: Config, threads: int | None = None) -> ShearRun:
                    if sh.method == "muller-plathe" else None)
         pair_stress = PairStressShare(coupled, visc, windows)
         sim.operations.computes.append(pair_stress)
-    return ShearRun(config, sim, integ, swapper, profile, visc, coupled, pair_stress)
+    checks = srd_checks(integ, s.kT, sh.slabs if sh.method != "none" else 1,
+                        r.equilibration_steps, thermostat=thermostat,
+                        viscosity=visc if sh.method == "lees-edwards" else None, coupled=coupled)
+    health = HealthMonitor(checks, r.health_every)
+    sim.operations.computes.append(health)  # last: it reads what the others measured
+    return ShearRun(config, sim, integ, swapper, profile, visc, coupled, pair_stress, health)
 
 
 def _colloid_integrator(config: Config, srd: SRDIntegrator,
@@ -164,11 +177,17 @@ def srd_theory(config: Config) -> theory.SRDTransport:
 
 
 def results(job: ShearRun, status: str = "complete") -> dict:
-    """Every measured quantity (value, stderr, units) plus inputs, version, seed, wall time."""
+    """Every measured quantity (value, stderr, units) plus inputs, version, seed, wall time,
+    the health report; ``status`` one of :data:`STATUSES` ("complete" becomes "warning" when
+    a health check warns)."""
     sim, cfg = job.sim, job.config
     th = srd_theory(cfg)
+    health = job.health.report(sim) if job.health is not None else None
+    if status == "complete" and health is not None and health["status"] != "ok":
+        status = "warning"
     out = {
         "status": status,
+        "fingerprint": fingerprint(cfg),
         "nanorheo_version": nanorheo.__version__,
         "seed": sim.seed,
         "threads": sim.threads,
@@ -180,7 +199,8 @@ def results(job: ShearRun, status: str = "complete") -> dict:
         "inputs": cfg.model_dump(mode="json"),
         "theory": th.to_dict(),
         "final_state": {"kT": sim.state.temperature(),
-                        "momentum": sim.state.momentum().tolist()},
+                        "momentum": sim.state.momentum().tolist(), "hash": state_hash(job)},
+        "health": health,
         "measured": {},
     }
     if job.coupled is not None:
@@ -261,22 +281,79 @@ def write_outputs(job: ShearRun, out: Path, res: dict) -> None:
     atomic_write_json(out / "results.json", res)
 
 
+#: what a run directory's results.json says of the run (``status``)
+STATUSES = ("complete", "warning", "partial", "stopped", "interrupted", "failed")
+
+
+def state_hash(job: ShearRun) -> str:
+    """sha256 (16 hex digits) of the state in id order (SRD positions, velocities, images;
+    colloid positions, velocities, angular velocities) and the step: equal hashes, equal runs."""
+    st = job.sim.state
+    order = st.order_by_id()
+    h = hashlib.sha256()
+    arrays = [st.positions[order], st.velocities[order], st.images[order]]
+    if job.coupled is not None:
+        c = job.coupled.colloids
+        arrays += [c.positions, c.velocities, c.angular_velocities]
+    for a in arrays:
+        h.update(np.ascontiguousarray(a).tobytes())
+    h.update(str(job.sim.timestep).encode())
+    return h.hexdigest()[:16]
+
+
+def check_resumable(out: Path, fp: str, fresh: bool) -> None:
+    """Refuse an output directory that holds a run of a different input (unless ``fresh``)."""
+    if fresh:
+        return
+    found = None
+    ckpt, res = out / "checkpoint.npz", out / "results.json"
+    try:
+        if ckpt.exists():
+            with np.load(ckpt, allow_pickle=False) as data:
+                found = str(data["fingerprint"])
+        elif res.exists():
+            found = json.loads(res.read_text()).get("fingerprint", fp)
+    except (OSError, ValueError, KeyError) as err:
+        raise ConfigError("--out", str(out), f"holds an unreadable run ({type(err).__name__}: "
+                          f"{err}); use --fresh to start again") from None
+    if found is not None and found != fp:
+        raise ConfigError("--out", str(out), f"holds a run of a different input (fingerprint "
+                          f"{found} != {fp}); use another --out, or --fresh to replace it")
+
+
 def run(config: Config, out: str | Path | None = None, threads: int | None = None,
         progress: bool | None = None, fresh: bool = False,
-        checkpoint_every: int | None = None) -> dict:
-    """Run the measurement; resume from ``out/checkpoint.npz`` unless ``fresh``."""
+        checkpoint_every: int | None = None, max_steps: int | None = None) -> dict:
+    """Run the measurement; resume from ``out/checkpoint.npz`` unless ``fresh``.
+
+    ``max_steps``: stop after that many steps of this call (status ``partial``; the same call
+    again continues). Health warnings go to stderr (the progress line) and ``out/run.log``; a
+    check past its stop bound ends the run with :class:`~nanorheo.core.errors.SimulationError`
+    and keeps the last checkpoint.
+    """
     from nanorheo.io.gsd import GSDWriter
     from nanorheo.io.table import LogWriter
 
-    job = build(config, threads)
-    sim, r = job.sim, config.run
     fp = fingerprint(config)
     if out is not None:
-        out = Path(out)
-        out.mkdir(parents=True, exist_ok=True)
+        out = output_dir(out, "--out")
+        check_resumable(out, fp, fresh)
+    job = build(config, threads)
+    sim, r = job.sim, config.run
+    events = None if out is None else out / "run.log"
+
+    def warn(line: str) -> None:
+        sim.notify(line)
+        if events is not None:
+            append_line(events, line)
+
+    job.health.on_warning = warn
+    if out is not None:
         ckpt = out / "checkpoint.npz"
         if ckpt.exists() and not fresh:
             checkpoint.load(ckpt, sim, fp)
+        append_line(events, f"step {sim.timestep}: {'resumed' if sim.timestep else 'started'} "
+                    f"(nanorheo {nanorheo.__version__}, input {fp}, seed {config.seed})")
         sim.operations.writers.append(LogWriter(out / "log.csv", r.log_every, job.swapper))
         if r.trajectory_every:
             sim.operations.writers.append(GSDWriter(out / "trajectory.gsd", r.trajectory_every,
@@ -284,25 +361,40 @@ def run(config: Config, out: str | Path | None = None, threads: int | None = Non
         every = r.checkpoint_every if checkpoint_every is None else checkpoint_every
         if every:
             sim.operations.writers.append(checkpoint.CheckpointWriter(ckpt, every, fp))
-    remaining = job.total_steps - sim.timestep
-    status = "complete"
+    remaining = max(job.total_steps - sim.timestep, 0)
+    steps = remaining if max_steps is None else min(remaining, int(max_steps))
+    status = "complete" if steps == remaining else "partial"
     try:
-        sim.run(max(remaining, 0), progress=progress,
+        sim.run(steps, progress=progress,
                 description="suspension shear" if job.coupled is not None else "SRD shear")
     except KeyboardInterrupt:
         status = "interrupted"
         raise
+    except SimulationError as err:
+        status = "stopped"
+        kept = _last_checkpoint(out)
+        raise SimulationError(f"{err}{'; ' + kept if kept else ''}") from err
     except Exception:
         status = "failed"
         raise
     finally:
         res = results(job, status)
         if out is not None:
-            if status != "failed":
+            if status not in ("failed", "stopped"):
                 checkpoint.save(out / "checkpoint.npz", sim, fp)
             write_outputs(job, out, res)
+            append_line(events, f"step {sim.timestep}: {res['status']} (health "
+                        f"{res['health']['status']})")
             for w in sim.operations.writers:
                 if hasattr(w, "close"):
                     w.close()
     return res
 
+
+def _last_checkpoint(out: Path | None) -> str:
+    """'the last checkpoint (step N) is kept in DIR/checkpoint.npz', or '' if none."""
+    ckpt = None if out is None else out / "checkpoint.npz"
+    if ckpt is None or not ckpt.exists():
+        return ""
+    with np.load(ckpt, allow_pickle=False) as data:
+        return f"the last checkpoint (step {int(data['timestep'])}) is kept in {ckpt}"

@@ -109,9 +109,13 @@ def _viscosity_point(res: dict) -> dict:
     """The suspension figures of one :func:`nanorheo.studies.srd_shear.run` result: phi,
     colloids, eta/eta_s with its error, the pair forces' part of it (NaN without a pair
     potential), Einstein–Batchelor, wall time."""
+    from nanorheo.health import warning_line
+
     m, s = res["measured"], res["suspension"]
     pair = s.get("pair_relative_viscosity", {"value": math.nan, "stderr": math.nan})
-    return {"phi": s["phi"], "colloids": s["colloids"],
+    h = res["health"]
+    return {"phi": s["phi"], "colloids": s["colloids"], "health": h["status"],
+            "health_warnings": [warning_line(c) for c in h["checks"] if c["status"] != "ok"],
             "eta_r": m["relative_viscosity"]["value"],
             "eta_r_err": m["relative_viscosity"]["stderr"],
             "eta_r_pair": pair["value"], "eta_r_pair_err": pair["stderr"],
@@ -123,11 +127,12 @@ def viscosity_vs_phi(phis, base: dict | None = None, production_steps: int | Non
     """eta/eta_s at each volume fraction of ``phis``; ``base`` is a config dict (default: the
     built-in default run) with ``colloids.volume_fraction`` replaced per point."""
     base = copy.deepcopy(base if base is not None else cfg.DEFAULT)
+    run = {"production_steps": production_steps} if production_steps else {}
+    points = [(config_at(base, float(phi), run=run),
+               Path(out) / f"phi_{phi:.3f}" if out is not None else None) for phi in phis]
+    _check_points(points)
     rows = []
-    for phi in phis:
-        run = {"production_steps": production_steps} if production_steps else {}
-        config = config_at(base, float(phi), run=run)
-        sub = Path(out) / f"phi_{phi:.3f}" if out is not None else None
+    for phi, (config, sub) in zip(phis, points, strict=True):
         res = srd_shear.run(config, sub, threads=threads, progress=False)
         rows.append({"phi_target": float(phi), **_viscosity_point(res),
                      "shear_rate": res["measured"]["shear_rate"]["value"]})
@@ -144,6 +149,13 @@ def viscosity_vs_phi(phis, base: dict | None = None, production_steps: int | Non
     if out is not None:
         _write_viscosity(Path(out), result)
     return result
+
+
+def _check_points(points: list[tuple[cfg.Config, Path | None]]) -> None:
+    """Before the first run of a study: every point's directory may hold only its own run."""
+    for config, sub in points:
+        if sub is not None and sub.exists():
+            srd_shear.check_resumable(sub, srd_shear.fingerprint(config), fresh=False)
 
 
 def peclet(config: cfg.Config, shear_rate: float) -> dict:
@@ -175,9 +187,10 @@ def viscosity_vs_rate(rates, phi: float, base: dict | None = None, steps=60_000,
     configs = [config_at(base, float(phi), shear={"method": "lees-edwards", "shear_rate": g},
                          srd={"thermostat": "profile"}, run={"production_steps": n})
                for g, n in zip(rates, per_rate, strict=True)]  # validate all before running
+    subs = [Path(out) / f"rate_{g:.6g}" if out is not None else None for g in rates]
+    _check_points(list(zip(configs, subs, strict=True)))
     rows = []
-    for g, config in zip(rates, configs, strict=True):
-        sub = Path(out) / f"rate_{g:.6g}" if out is not None else None
+    for g, config, sub in zip(rates, configs, subs, strict=True):
         res = srd_shear.run(config, sub, threads=threads, progress=False)
         m = res["measured"]
         rows.append({"shear_rate": g, "steps": config.run.production_steps,
