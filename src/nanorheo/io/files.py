@@ -26,6 +26,15 @@ def atomic_write_bytes(path: str | Path, data: bytes) -> None:
         raise
 
 
+def remove_stale_temporaries(folder: str | Path) -> list[Path]:
+    """Delete the temporary files that :func:`atomic_write_bytes` of a killed process left in
+    ``folder`` (``.<name>.*.tmp``; the files they were to replace are whole). Returns them."""
+    stale = [p for p in Path(folder).glob(".*.tmp") if p.is_file()]
+    for p in stale:
+        p.unlink()
+    return stale
+
+
 def jsonable(obj):
     """``obj`` with numpy arrays and scalars as plain lists and numbers, non-finite floats as
     None (for json)."""

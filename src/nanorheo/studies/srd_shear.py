@@ -33,7 +33,7 @@ from nanorheo.core.errors import ConfigError, SimulationError
 from nanorheo.health import HealthMonitor
 from nanorheo.io import checkpoint
 from nanorheo.io.config import Config
-from nanorheo.io.files import append_line, atomic_write_json
+from nanorheo.io.files import append_line, atomic_write_json, remove_stale_temporaries
 from nanorheo.io.paths import output_dir
 from nanorheo.md.build import random_packing, volume_fraction
 from nanorheo.md.potential import PairPotential
@@ -338,6 +338,7 @@ def run(config: Config, out: str | Path | None = None, threads: int | None = Non
     if out is not None:
         out = output_dir(out, "--out")
         check_resumable(out, fp, fresh)
+        remove_stale_temporaries(out)
     job = build(config, threads)
     sim, r = job.sim, config.run
     events = None if out is None else out / "run.log"
