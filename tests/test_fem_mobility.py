@@ -68,3 +68,28 @@ def test_bad_input_is_rejected():
         free_sphere_motion(dom, boundary_velocity={"sphere0": (1.0, 0.0, 0.0)})
     with pytest.raises(ConfigError, match="external_force"):
         free_sphere_motion(dom, external_force=np.zeros((2, 3)))
+
+
+def test_pair_in_shear_checks_its_health_after_every_solve():
+    """Each mobility solve of the NS/DEM pair is checked: finite, R symmetric and negative
+    definite, spheres apart and inside the channel; a broken solve stops the run."""
+    from nanorheo.health import HealthStop
+    from nanorheo.studies.sphere_pair_shear import PairInShear
+
+    box = (10.0, 6.0, 6.0)
+    pair = PairInShear(pair_positions(-3.0, 1.5, box), box=box, **COARSE, threads=2)
+    pair.velocities(pair.centers)
+    report = pair.health.report(pair)
+    assert report["status"] == "ok", report
+    checks = {c["name"]: c for c in report["checks"]}
+    assert checks["resistance-symmetry"]["measured"] < 1e-8
+    assert checks["sphere-overlap"]["measured"] == 0.0
+    broken = pair.motion.resistance.copy()
+    broken[0, 1] += 0.1 * np.abs(broken).max()
+    pair.motion.resistance = broken
+    with pytest.raises(HealthStop, match="health check 'resistance-symmetry' failed at step 2"):
+        pair.health.act(pair, 2)
+    pair.motion.velocity[1, 0] = np.nan
+    with pytest.raises(HealthStop, match="'finite' failed at step 3: 1 > stop bound 0 .*"
+                       "velocity of particle id 1"):
+        pair.health.act(pair, 3)

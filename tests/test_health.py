@@ -181,7 +181,7 @@ def test_forced_drift_is_flagged_in_results_and_summary(monkeypatch, capsys):
         assert checks[name]["status"] == WARN, checks[name]
     cli._summary(res)
     out = capsys.readouterr()
-    assert "status warning; health warn" in out.out
+    assert "status warning;" in out.out and "health warn: " in out.out
     assert "WARNING: solvent-temperature " in out.out
     assert "WARNING: solvent-temperature " in out.err  # as it happened, on the progress line
 
@@ -238,7 +238,7 @@ def test_nan_stops_with_step_and_particle_id(monkeypatch, tmp_path):
         srd_shear.run(config, tmp_path, progress=False)
     msg = str(err.value)
     assert msg.startswith("health check 'finite' failed at step 140: ")
-    assert "velocity of particle id 17" in msg and "\n" not in msg
+    assert "velocity of SRD particle id 17" in msg and "\n" not in msg
     with np.load(tmp_path / "checkpoint.npz") as ck:
         assert int(ck["timestep"]) == 100
 

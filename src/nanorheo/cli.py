@@ -266,8 +266,6 @@ def _cmd_run(args) -> int:
 
 
 def _summary(res: dict) -> None:
-    from nanorheo.health import warning_line
-
     m, th = res["measured"], res["theory"]
     print(f"particles {res['particles']}  steps {res['steps']}  wall {res['wall_s']:.1f} s  "
           f"({res['particle_steps_per_s']:.3g} particle-steps/s, {res['threads']} threads)")
@@ -293,13 +291,9 @@ def _summary(res: dict) -> None:
         print(f"shear rate {g['value']:.4g} ± {g['stderr']:.2g} {g['units']}, "
               f"{m['blocks']} blocks")
     h = res["health"]
-    print(f"status {res['status']}; health {h['status']}: {len(h['checks'])} checks "
-          f"(docs/health.md), {100 * h.get('cost_share', 0.0):.2f} % of the wall time")
-    for c in h["checks"]:
-        if c["status"] != "ok":
-            print(warning_line(c) if c["status"] == "warn" else
-                  f"FAILED: {c['name']} {c['measured']:.4g} (stop bound {c['stop']:.4g}): "
-                  f"{c['description']}; {c['detail']}")
+    print(f"status {res['status']}; checks cost {100 * h.get('cost_share', 0.0):.2f} % of the "
+          "wall time")
+    _health_lines(h)
 
 
 def _cmd_theory(args) -> int:
@@ -469,6 +463,7 @@ def _study_fem(args) -> int:
               f"{res['offset_after']:.4f} after ({res['reversibility_error']:+.2%}); closest "
               f"centre distance {res['min_distance']:.3f}; {res['solves']} re-meshed solves, "
               f"{res['wall_s']:.0f} s")
+        _health_lines(res["health"])
         print(f"trajectory table, plot and JSON in {out}/", file=sys.stderr)
         return 0
     if args.study == "sphere-drag":
@@ -540,6 +535,16 @@ def _study_rate(args) -> int:
           f"{t['slope_per_decade']:.3f} ± {t['slope_per_decade_err']:.3f} (< 0: shear thinning)")
     print(f"tables, plots and JSON in {out}/", file=sys.stderr)
     return 0
+
+
+def _health_lines(health: dict) -> None:
+    """The health status and one line per check that is not ok."""
+    from nanorheo.health import warning_line
+
+    print(f"health {health['status']}: {len(health['checks'])} checks (docs/health.md)")
+    for c in health["checks"]:
+        if c["status"] != "ok":
+            print(warning_line(c))
 
 
 def _point_health(points: list[dict], key: str) -> None:

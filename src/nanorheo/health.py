@@ -194,8 +194,9 @@ class MeanNear(Check):
 
     measure = |<q>/target - 1| over the samples after step ``start``; warn bound ``rel_warn``
     plus ``SIGMAS`` standard errors of that mean (samples taken as independent). The stop bound
-    ``rel_stop`` applies to the mean of the last ``window`` samples, less ``SIGMAS`` of their
-    standard error: a run that has left its state. ``quantity(sim) -> float``.
+    ``rel_stop`` applies to the mean of the last ``window`` samples (at least ``MIN_SAMPLES``),
+    less ``SIGMAS`` of their standard error: a run that has left its state.
+    ``quantity(sim) -> float``.
     """
 
     window = 10
@@ -214,10 +215,10 @@ class MeanNear(Check):
         scale = abs(self.target)
         self.recent = [*self.recent[1 - self.window:], q]
         recent = np.array(self.recent)
-        now = abs(recent.mean() / self.target - 1.0)
+        now = 0.0  # too few samples to judge
         if len(recent) >= MIN_SAMPLES:
-            now = max(now - SIGMAS * float(recent.std(ddof=1)) / math.sqrt(len(recent))
-                      / scale, 0.0)
+            now = max(abs(recent.mean() / self.target - 1.0) - SIGMAS * float(
+                recent.std(ddof=1)) / math.sqrt(len(recent)) / scale, 0.0)
         if timestep > self.start:
             self.moments.add(timestep, q)
         m = self.moments
@@ -407,7 +408,11 @@ def _fmt(x: float) -> str:
 
 
 def warning_line(check: dict, timestep: int | None = None) -> str:
-    """``WARNING: <name> <measured> > <bound> at step N (<description>; <detail>)``."""
+    """``WARNING: <name> <measured> > <bound> at step N (<description>; <detail>)``, or for a
+    failed check ``FAILED: <name> ... > stop bound <stop> ...``."""
     at = f" at step {timestep}" if timestep is not None else ""
-    return (f"WARNING: {check['name']} {_fmt(check['measured'])} > {_fmt(check['warn'])}{at} "
-            f"({check['description']}; {check['detail']})")
+    if check["status"] == FAIL:
+        head = f"FAILED: {check['name']} > stop bound {_fmt(check['stop'])}"
+    else:
+        head = f"WARNING: {check['name']} {_fmt(check['measured'])} > {_fmt(check['warn'])}"
+    return f"{head}{at} ({check['description']}; {check['detail']})"

@@ -74,23 +74,51 @@ def transverse_currents(x, v, lengths, n_max, nchunks, out):
 
 
 @njit(cache=True)
-def slab_peculiar(x, v, lz, nslabs, means):
-    """Velocities relative to their slab mean (slabs along z of ``x``): writes the mean
-    velocity of each slab into ``means`` (nslabs, 3) and returns (sum over particles of
-    |v - mean|^2, degrees of freedom 3 (N - occupied slabs)). Serial: the sum order, hence
-    the result, is fixed."""
+def particle_summary(x, v, L, nslabs, means):
+    """One pass over equal-mass particles for the run's health: writes the mean velocity of
+    each slab along z into ``means`` (nslabs, 3) and returns (sum of |v - slab mean|^2,
+    degrees of freedom 3 (N - occupied slabs), sum of v (3,), sum of |v|^2, number of
+    non-finite entries of x and v, index of the first such particle (-1: none), number of
+    particles outside [0, L], index of the first (-1)); particles with a non-finite entry are
+    left out of the sums. Serial: the sums, hence the results, do not depend on the thread
+    count."""
     n = x.shape[0]
     counts = np.zeros(nslabs, dtype=np.int64)
     sums = np.zeros((nslabs, 3))
     squares = np.zeros((nslabs, 3))
-    scale = nslabs / lz
+    scale = nslabs / L[2]
+    bad = 0
+    bad_particles = 0
+    first_bad = -1
+    out = 0
+    first_out = -1
     for i in range(n):
+        ok = True
+        inside = True
+        for d in range(3):
+            if not (math.isfinite(x[i, d]) and math.isfinite(v[i, d])):
+                bad += (0 if math.isfinite(x[i, d]) else 1) + (0 if math.isfinite(v[i, d])
+                                                                else 1)
+                ok = False
+            elif x[i, d] < 0.0 or x[i, d] > L[d]:
+                inside = False
+        if not ok:
+            bad_particles += 1
+            if first_bad < 0:
+                first_bad = i
+            continue
+        if not inside:
+            out += 1
+            if first_out < 0:
+                first_out = i
         k = min(max(int(math.floor(x[i, 2] * scale)), 0), nslabs - 1)
         counts[k] += 1
         for d in range(3):
             sums[k, d] += v[i, d]
             squares[k, d] += v[i, d] * v[i, d]
-    total = 0.0
+    relative = 0.0
+    total = np.zeros(3)
+    square = 0.0
     occupied = 0
     for k in range(nslabs):
         for d in range(3):
@@ -100,5 +128,8 @@ def slab_peculiar(x, v, lz, nslabs, means):
         occupied += 1
         for d in range(3):
             means[k, d] = sums[k, d] / counts[k]
-            total += squares[k, d] - sums[k, d] * means[k, d]
-    return total, 3 * (n - occupied)
+            relative += squares[k, d] - sums[k, d] * means[k, d]
+            total[d] += sums[k, d]
+            square += squares[k, d]
+    dof = 3 * (n - bad_particles - occupied)
+    return relative, dof, total, square, bad, first_bad, out, first_out

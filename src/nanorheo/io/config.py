@@ -12,6 +12,7 @@ import tomllib
 from pathlib import Path
 from typing import Literal
 
+import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
 from nanorheo.core.errors import ConfigError
@@ -101,6 +102,9 @@ class ShearConfig(_Section):
                               f" for {self.slabs} slabs)")
         return self
 
+
+#: the most SRD particles a run may hold (~150 bytes each: 15 GB, within a 24 GB machine)
+MAX_PARTICLES = 10**8
 
 #: the largest volume fraction the random packing builder reaches (random close packing 0.64)
 MAX_PACKING = 0.55
@@ -195,6 +199,12 @@ class Config(_Section):
     @model_validator(mode="after")
     def _geometry(self):
         nz = self.system.cells[2]
+        particles = math.prod(self.system.cells) * self.system.density
+        if particles > MAX_PARTICLES:
+            raise ConfigError("system.cells", list(self.system.cells),
+                              f"holds {particles:.3g} SRD particles at density "
+                              f"{self.system.density:g}: must be <= {MAX_PARTICLES:.0e} "
+                              "(memory)")
         if self.shear.method != "none" and self.shear.slabs > 4 * nz:
             raise ConfigError("shear.slabs", self.shear.slabs,
                               f"must be <= 4 per cell along z (<= {4 * nz})")
@@ -205,6 +215,21 @@ class Config(_Section):
                 raise ConfigError("colloids.radius", col.radius,
                                   f"must be >= system.a0 = {a0:g} (a colloid smaller than a "
                                   "collision cell has no resolved hydrodynamics; report: 2 a0)")
+            from nanorheo.core.box import Box
+            from nanorheo.md.build import count_for_phi, volume_fraction
+
+            box = Box(*(n * a0 for n in self.system.cells))
+            n = count_for_phi(box, col.radius, col.volume_fraction)
+            if n < 1:
+                one = volume_fraction(box, [col.radius])
+                raise ConfigError("colloids.volume_fraction", col.volume_fraction,
+                                  f"places no colloid of radius {col.radius:g} in this box "
+                                  f"(one colloid is phi = {one:.3g})")
+            actual = volume_fraction(box, np.full(n, col.radius))
+            if actual > MAX_PACKING:
+                raise ConfigError("colloids.volume_fraction", col.volume_fraction,
+                                  f"gives {n} colloids, phi = {actual:.4f} in this box: must be "
+                                  f"<= {MAX_PACKING}")
             edge = min(self.system.cells) * a0
             if edge <= 4.0 * col.radius:
                 raise ConfigError("system.cells", list(self.system.cells),

@@ -14,8 +14,8 @@ import math
 
 import numpy as np
 
-from nanorheo.analysis._kernels import slab_peculiar
-from nanorheo.health import Check, Conserved, Drift, Finite, Gauge, MeanNear, Reading
+from nanorheo.analysis._kernels import particle_summary
+from nanorheo.health import Check, Conserved, Drift, Gauge, MeanNear, Reading
 
 #: relative deviation of a mean temperature from its target: warn, stop
 TEMPERATURE_WARN, TEMPERATURE_STOP = 0.02, 0.5
@@ -38,8 +38,9 @@ LOST_STOP_SHARE = 1e-4
 PAIR_ENERGY_WARN, PAIR_ENERGY_STOP = 20.0, 1000.0
 
 
-class SlabTemperatures:
-    """Peculiar temperatures of the solvent and the colloids, computed once per sample."""
+class SolventSummary:
+    """What the solvent's checks read, from one pass over the particles per sample
+    (:func:`nanorheo.analysis._kernels.particle_summary`), and the colloids' temperatures."""
 
     def __init__(self, slabs: int, coupled=None):
         self.slabs, self.coupled = int(slabs), coupled
@@ -49,29 +50,39 @@ class SlabTemperatures:
         self.flow_samples = 0
         self._at = -1
 
-    def _update(self, sim) -> None:
+    def update(self, sim) -> SolventSummary:
         if self._at == sim.timestep:
-            return
+            return self
         st = sim.state
-        total, dof = slab_peculiar(st.positions, st.velocities, st.box.Lz, self.slabs,
-                                   self.means)
-        self.solvent = st.species[0].mass * total / max(dof, 1)
+        m = st.species[0].mass
+        (relative, dof, total, square, self.nonfinite, self.first_bad, self.outside,
+         self.first_outside) = particle_summary(st.positions, st.velocities, st.box.lengths,
+                                                self.slabs, self.means)
+        self.kT = m * relative / max(dof, 1)
+        self.momentum = m * total
+        self.kinetic_energy = 0.5 * m * square
         self.flow_sum += self.means
         self.flow_samples += 1
         self._at = sim.timestep
+        return self
 
     def solvent_kT(self, sim) -> float:
-        self._update(sim)
-        return self.solvent
+        return self.update(sim).kT
 
     def colloid_kT(self, sim) -> float:
         """sum M |V - u(z)|^2 / (3 n) [energy], u the steady flow of the colloid's slab."""
-        self._update(sim)
+        self.update(sim)
         col, lz = self.coupled.colloids, sim.state.box.Lz
         z = col.positions[:, 2] - lz * np.floor(col.positions[:, 2] / lz)
         k = np.clip((z * self.slabs / lz).astype(np.int64), 0, self.slabs - 1)
         rel = col.velocities - self.flow_sum[k] / self.flow_samples
         return float((col.mass[:, None] * rel**2).sum() / (3 * len(col.mass)))
+
+    def colloid_rotational_kT(self, sim) -> float:
+        """sum I |omega|^2 / (3 n) [energy] (the flow's vorticity is left in: it is small)."""
+        col = self.coupled.colloids
+        return float((col.inertia[:, None] * col.angular_velocities**2).sum()
+                     / (3 * len(col.mass)))
 
     def state_dict(self) -> dict:
         return {"flow_sum": self.flow_sum.copy(), "flow_samples": self.flow_samples,
@@ -81,31 +92,25 @@ class SlabTemperatures:
         self.flow_sum = np.array(state["flow_sum"], dtype=np.float64)
         self.flow_samples, self._at = int(state["flow_samples"]), int(state["at"])
 
-    def colloid_rotational_kT(self, sim) -> float:
-        """sum I |omega|^2 / (3 n) [energy] (the flow's vorticity is left in: it is small)."""
-        col = self.coupled.colloids
-        return float((col.inertia[:, None] * col.angular_velocities**2).sum()
-                     / (3 * len(col.mass)))
-
 
 class _SolventTemperature(MeanNear):
-    """The solvent's temperature; it also keeps the state of the slab means it shares."""
+    """The solvent's temperature; it also keeps the state of the summary it shares."""
 
-    def __init__(self, temps: SlabTemperatures, *args):
+    def __init__(self, summary: SolventSummary, *args):
         super().__init__(*args)
-        self.temps = temps
+        self.summary = summary
 
     def warm_up(self, sim) -> None:
-        slab_peculiar(np.zeros((1, 3)), np.zeros((1, 3)), 1.0, 1, np.zeros((1, 3)))
+        particle_summary(np.zeros((1, 3)), np.zeros((1, 3)), np.ones(3), 1, np.zeros((1, 3)))
 
     def state_dict(self) -> dict:
         return {**super().state_dict(),
-                **{f"slabs_{k}": v for k, v in self.temps.state_dict().items()}}
+                **{f"slabs_{k}": v for k, v in self.summary.state_dict().items()}}
 
     def load_state_dict(self, state: dict) -> None:
         super().load_state_dict(state)
-        self.temps.load_state_dict({k[6:]: v for k, v in state.items()
-                                    if k.startswith("slabs_")})
+        self.summary.load_state_dict({k[6:]: v for k, v in state.items()
+                                      if k.startswith("slabs_")})
 
 
 class EnergyBudget(Check):
@@ -167,31 +172,47 @@ def srd_checks(integrator, kT: float, slabs: int, start: int,
     (a :class:`~nanorheo.srd.lees_edwards.ProfileThermostat`) and ``viscosity`` (the
     Lees–Edwards estimator) add the energy budget; ``coupled`` (the colloid integrator) adds
     the colloids' checks."""
-    temps = SlabTemperatures(slabs, coupled)
+    summary = SolventSummary(slabs, coupled)
 
-    def arrays(sim):
-        st = sim.state
-        out = {"position": (st.positions, st.ids), "velocity": (st.velocities, st.ids)}
+    def finite(sim):
+        s = summary.update(sim)
+        bad, where = s.nonfinite, ""
+        if s.first_bad >= 0:
+            where = f"position or velocity of SRD particle id {int(sim.state.ids[s.first_bad])}"
         if coupled is not None:
             c = coupled.colloids
-            out.update({"colloid position": (c.positions, None),
-                        "colloid velocity": (c.velocities, None),
-                        "colloid angular velocity": (c.angular_velocities, None),
-                        "colloid force": (coupled.forces, None)})
-        return out
+            for label, a in (("position", c.positions), ("velocity", c.velocities),
+                             ("angular velocity", c.angular_velocities),
+                             ("force", coupled.forces)):
+                rows = np.flatnonzero(~np.isfinite(a).all(axis=1))
+                bad += int((~np.isfinite(a)).sum())
+                if len(rows) and not where:
+                    where = f"{label} of colloid {int(rows[0])}"
+        return bad, where or "none"
 
-    solvent = _SolventTemperature(temps, "solvent-temperature", "kT of the SRD particles "
-                                  "(peculiar) against the target, relative", temps.solvent_kT,
-                                  kT, TEMPERATURE_WARN, TEMPERATURE_STOP, start)
+    def lost(sim):
+        s = summary.update(sim)
+        if not s.outside:
+            return 0.0, "none"
+        i = s.first_outside
+        return s.outside / sim.state.N, (
+            f"{s.outside} particles, first SRD particle id {int(sim.state.ids[i])} at "
+            f"{np.array2string(sim.state.positions[i], precision=4)}")
+
+    solvent = _SolventTemperature(summary, "solvent-temperature", "kT of the SRD particles "
+                                  "(peculiar) against the target, relative",
+                                  summary.solvent_kT, kT, TEMPERATURE_WARN, TEMPERATURE_STOP,
+                                  start)
     checks: list[Check] = [
-        Finite(arrays), solvent, Drift(solvent, DRIFT_WARN),
-        Gauge("lost-particles", "SRD particles outside the box, share of all", _lost, 0.0,
+        Gauge("finite", "NaN or inf in positions, velocities or forces (count)", finite, 0.0,
+              0.0),
+        solvent, Drift(solvent, DRIFT_WARN),
+        Gauge("lost-particles", "SRD particles outside the box, share of all", lost, 0.0,
               LOST_STOP_SHARE),
     ]
-    le, walls = integrator.lees_edwards, integrator.walls
-    if le is None and walls is None:
+    if integrator.lees_edwards is None and integrator.walls is None:
         def momentum(sim):
-            p = sim.state.momentum()
+            p = summary.update(sim).momentum
             return p + coupled.colloids.momentum() if coupled is not None else p
 
         checks.append(Conserved("momentum", "total momentum change / sqrt(N m kT)", momentum,
@@ -200,27 +221,17 @@ def srd_checks(integrator, kT: float, slabs: int, start: int,
         if coupled is None and integrator.thermostat == "none" and \
                 not integrator.angular_momentum:
             checks.append(Conserved("energy", "total kinetic energy change / energy",
-                                    lambda sim: sim.state.kinetic_energy(),
+                                    lambda sim: summary.update(sim).kinetic_energy,
                                     lambda sim: 1.5 * sim.state.N * kT, ENERGY_WARN,
                                     ENERGY_STOP))
     if thermostat is not None and viscosity is not None and coupled is None:
         checks.append(EnergyBudget(thermostat, viscosity, start))
     if coupled is not None:
-        checks += colloid_checks(coupled, temps, kT, start)
+        checks += colloid_checks(coupled, summary, kT, start)
     return checks
 
 
-def _lost(sim):
-    st = sim.state
-    out = ~((st.positions >= 0.0) & (st.positions <= st.box.lengths)).all(axis=1)
-    n = int(np.count_nonzero(out))
-    if not n:
-        return 0.0, "none"
-    return n / st.N, (f"{n} particles, first particle id {int(st.ids[out].min())} at "
-                      f"{np.array2string(st.positions[out][0], precision=4)}")
-
-
-def colloid_checks(coupled, temps: SlabTemperatures, kT: float, start: int) -> list[Check]:
+def colloid_checks(coupled, temps: SolventSummary, kT: float, start: int) -> list[Check]:
     """Colloid temperature (translational; rotational for no-slip surfaces) against
     equipartition, push-outs per bounce, the largest pair energy (overlap, an MD blow-up)."""
     trans = MeanNear("colloid-temperature", "translational kT of the colloids (relative to "

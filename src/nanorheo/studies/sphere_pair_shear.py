@@ -24,8 +24,10 @@ import numpy as np
 
 from nanorheo.analysis.plots import save_figure
 from nanorheo.core.errors import require
+from nanorheo.fem.health import dem_checks
 from nanorheo.fem.mesh import channel
 from nanorheo.fem.mobility import free_sphere_motion
+from nanorheo.health import HealthMonitor
 from nanorheo.io.files import atomic_write_json
 from nanorheo.io.table import write_table
 
@@ -52,10 +54,16 @@ class PairInShear:
                  threads: int | None = None):
         require(shear_rate != 0 and math.isfinite(shear_rate), "shear_rate", shear_rate,
                 "must be a non-zero number")
+        self.health = HealthMonitor(dem_checks(float(radius), float(box[2])), period=1)
         self.centers = np.asarray(centers, dtype=float).copy()
         self.radius, self.box, self.shear_rate = float(radius), tuple(box), float(shear_rate)
         self.maxh, self.sphere_maxh, self.threads = maxh, sphere_maxh, threads
         self.solves = 0
+        #: the last solve's SphereMotion and the centres it was solved at (for the health
+        #: checks, which read ``centers``, ``motion``, ``timestep`` and ``wall_time``)
+        self.motion = None
+        self.timestep = 0
+        self.wall_time = 0.0
 
     def velocities(self, centers) -> tuple[np.ndarray, np.ndarray, int]:
         """(U, Omega, unknowns) of free spheres at ``centers``, on a mesh built for them."""
@@ -67,6 +75,9 @@ class PairInShear:
                                     boundary_velocity={"bottom": (-wall, 0.0, 0.0),
                                                        "top": (wall, 0.0, 0.0)})
         self.solves += 1
+        self.centers, self.motion, self.timestep = np.array(centers, float), motion, self.solves
+        self.wall_time += motion.info["wall_s"]
+        self.health.act(self, self.timestep)
         return motion.velocity, motion.angular_velocity, motion.info["unknowns"]
 
 
@@ -136,7 +147,8 @@ def pair_in_shear(*, separation: float = 6.0, offset: float = 2.0, radius: float
               "reversibility_error": abs(dz_after) / offset - 1.0,
               "min_distance": min(r["distance"] for r in rows), "dt": dt, "box": list(box),
               "radius": radius, "maxh": maxh, "sphere_maxh": sphere_maxh,
-              "solves": pair.solves, "trajectory": rows, "wall_s": time.perf_counter() - t0}
+              "solves": pair.solves, "trajectory": rows, "wall_s": time.perf_counter() - t0,
+              "health": pair.health.report(pair)}
     if out is not None:
         _write(Path(out), result)
     return result
