@@ -28,6 +28,8 @@ from nanorheo.operation import Operation
 OK, WARN, FAIL = "ok", "warn", "fail"
 _RANK = {OK: 0, WARN: 1, FAIL: 2}
 
+#: steps between health samples by default (``run.health_every``)
+HEALTH_EVERY = 100
 #: health samples before a check's statistical measures are compared with their bounds
 MIN_SAMPLES = 4
 #: standard errors a mean or a slope may lie from its target before it counts against it
@@ -330,7 +332,7 @@ class HealthMonitor(Operation):
 
     name = "health"
 
-    def __init__(self, checks: list[Check], period: int = 100,
+    def __init__(self, checks: list[Check], period: int = HEALTH_EVERY,
                  on_warning: Callable[[str], None] | None = None):
         super().__init__(period)
         names = [c.name for c in checks]

@@ -16,6 +16,7 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
 from nanorheo.core.errors import ConfigError
+from nanorheo.health import HEALTH_EVERY
 from nanorheo.io.paths import describe, input_file
 
 
@@ -159,8 +160,8 @@ class RunConfig(_Section):
     trajectory_max_particles: int = Field(2000, ge=1, le=10**9,
                                           description="particles written per frame (first ids)")
     checkpoint_every: int = Field(50000, ge=0, le=10**9, description="0: only at the end")
-    health_every: int = Field(100, ge=1, le=10**9, description="steps between health samples "
-                                                               "(docs/health.md)")
+    health_every: int = Field(HEALTH_EVERY, ge=1, le=10**9,
+                              description="steps between health samples (docs/health.md)")
 
     @model_validator(mode="after")
     def _blocks(self):

@@ -149,6 +149,26 @@ def build_srd_colloid(seed: int = 1, md_steps: int = 10, virtual: bool = True):
     return sim
 
 
+def health_cost(sim: Simulation, step_wall_s: float, samples: int = 20) -> dict:
+    """The run-health checks of this system (``nanorheo.srd.health``) timed directly: wall
+    seconds per sample (median of ``samples``) and their share of the run at the default
+    sampling period, one sample per ``HEALTH_EVERY`` steps of ``step_wall_s``."""
+    from nanorheo.health import HEALTH_EVERY, HealthMonitor
+    from nanorheo.srd.health import srd_checks
+
+    integ = sim.operations.integrator
+    monitor = HealthMonitor(srd_checks(integ.srd, integ.srd.kT, 1, 0, coupled=integ))
+    monitor.attach(sim)
+    times = []
+    for _ in range(samples):
+        t0 = time.perf_counter()
+        monitor.act(sim, sim.timestep)
+        times.append(time.perf_counter() - t0)
+    per_sample = statistics.median(times)
+    return {"health_s_per_sample": per_sample, "health_every": HEALTH_EVERY,
+            "health_share": per_sample / (HEALTH_EVERY * step_wall_s)}
+
+
 def srd_colloid(srd_steps: int = 20, threads: int | None = None, repeats: int = 3,
                 lammps: bool = True, virtual: bool = True) -> dict:
     """CPU seconds per colloid per MD step of the coupled SRD–colloid method (the report's
@@ -167,7 +187,8 @@ def srd_colloid(srd_steps: int = 20, threads: int | None = None, repeats: int = 
            "md_steps": md_steps, "wall_s": wall, "threads": threads,
            "cpu_s_per_colloid_step": wall * threads / (n_col * md_steps),
            "all_wall_s": walls, "bounces_per_srd_step": integ.bounces / sim.timestep,
-           "pushed_per_srd_step": integ.pushed / sim.timestep}
+           "pushed_per_srd_step": integ.pushed / sim.timestep,
+           **health_cost(sim, wall / srd_steps)}
     if lammps:
         from nanorheo.backends import lammps as lmp
 
