@@ -123,14 +123,15 @@ class EnergyBudget(Check):
     description = ("heat taken out by the thermostat + kinetic energy rise vs work of the shear "
                    "eta gamma_dot^2 V t, relative")
 
-    def __init__(self, thermostat, viscosity, start: int):
+    def __init__(self, thermostat, viscosity, start: int, summary: SolventSummary):
         super().__init__(BUDGET_WARN, BUDGET_STOP)
         self.thermostat, self.viscosity, self.start = thermostat, viscosity, int(start)
+        self.summary = summary
         self.heat0 = self.energy0 = self.time0 = None
         self._rel_err = 0.0
 
     def sample(self, sim, timestep: int) -> Reading:
-        energy = sim.state.kinetic_energy()
+        energy = self.summary.update(sim).kinetic_energy
         if timestep <= self.start or self.heat0 is None:
             self.heat0, self.energy0, self.time0 = self.thermostat.heat, energy, sim.time
             return Reading(0.0, 0.0, "")
@@ -225,7 +226,7 @@ def srd_checks(integrator, kT: float, slabs: int, start: int,
                                     lambda sim: 1.5 * sim.state.N * kT, ENERGY_WARN,
                                     ENERGY_STOP))
     if thermostat is not None and viscosity is not None and coupled is None:
-        checks.append(EnergyBudget(thermostat, viscosity, start))
+        checks.append(EnergyBudget(thermostat, viscosity, start, summary))
     if coupled is not None:
         checks += colloid_checks(coupled, summary, kT, start)
     return checks
