@@ -212,7 +212,7 @@ class _Poison(Operation):
         if timestep != self.at:
             return
         if self.colloid is None:
-            i = int(np.flatnonzero(sim.state.ids == 17)[0])
+            i = int(np.flatnonzero(sim.state.ids == 0)[0])
             sim.state.velocities[i, 2] = np.nan
         else:
             sim.operations.integrator.colloids.velocities[self.colloid] = 1e3
@@ -231,14 +231,14 @@ def _poisoned(monkeypatch, **kw):
 
 
 def test_nan_stops_with_step_and_particle_id(monkeypatch, tmp_path):
-    _poisoned(monkeypatch, at=130)
+    _poisoned(monkeypatch, at=130)  # spreads to its cell's particles at the next collision
     config = cfg.parse({**TINY, "run": {**TINY["run"], "health_every": 20,
                                         "checkpoint_every": 100}})
     with pytest.raises(SimulationError) as err:
         srd_shear.run(config, tmp_path, progress=False)
     msg = str(err.value)
     assert msg.startswith("health check 'finite' failed at step 140: ")
-    assert "velocity of SRD particle id 17" in msg and "\n" not in msg
+    assert "velocity of SRD particle id 0 (the lowest id)" in msg and "\n" not in msg
     with np.load(tmp_path / "checkpoint.npz") as ck:
         assert int(ck["timestep"]) == 100
 

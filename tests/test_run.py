@@ -97,6 +97,9 @@ def test_interrupt_then_resume_is_bit_identical(tiny, tmp_path, monkeypatch):
     resumed = srd_shear.run(config, out, progress=False)
     assert resumed["steps"] == 1000
     assert resumed["measured"]["viscosity"] == straight["measured"]["viscosity"]
+    assert resumed["final_state"]["hash"] == straight["final_state"]["hash"]
+    assert [c["measured"] for c in resumed["health"]["checks"]] == \
+        [c["measured"] for c in straight["health"]["checks"]]
     rows = list(csv.DictReader((out / "log.csv").open()))
     assert [int(r["step"]) for r in rows] == list(range(100, 1001, 100))  # no duplicates
     assert [r["kinetic_energy"] for r in rows] == [

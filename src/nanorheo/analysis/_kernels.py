@@ -74,12 +74,12 @@ def transverse_currents(x, v, lengths, n_max, nchunks, out):
 
 
 @njit(cache=True)
-def particle_summary(x, v, L, nslabs, means):
+def particle_summary(x, v, ids, L, nslabs, means):
     """One pass over equal-mass particles for the run's health: writes the mean velocity of
     each slab along z into ``means`` (nslabs, 3) and returns (sum of |v - slab mean|^2,
     degrees of freedom 3 (N - occupied slabs), sum of v (3,), sum of |v|^2, number of
-    non-finite entries of x and v, index of the first such particle (-1: none), number of
-    particles outside [0, L], index of the first (-1)); particles with a non-finite entry are
+    non-finite entries of x and v, the lowest id of such a particle (-1: none), number of
+    particles outside [0, L], the lowest id of those (-1)); particles with a non-finite entry are
     left out of the sums. Serial: the sums, hence the results, do not depend on the thread
     count."""
     n = x.shape[0]
@@ -104,13 +104,13 @@ def particle_summary(x, v, L, nslabs, means):
                 inside = False
         if not ok:
             bad_particles += 1
-            if first_bad < 0:
-                first_bad = i
+            if first_bad < 0 or ids[i] < first_bad:
+                first_bad = ids[i]
             continue
         if not inside:
             out += 1
-            if first_out < 0:
-                first_out = i
+            if first_out < 0 or ids[i] < first_out:
+                first_out = ids[i]
         k = min(max(int(math.floor(x[i, 2] * scale)), 0), nslabs - 1)
         counts[k] += 1
         for d in range(3):

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 import gsd.hoomd
@@ -33,9 +34,11 @@ class GSDWriter(Operation):
         if sim.timestep > 0 and self.path.exists():
             with gsd.hoomd.open(self.path, "r") as old:
                 keep = [f for f in old if f.configuration.step <= sim.timestep]
-            with gsd.hoomd.open(self.path, "w") as new:
-                for frame in keep:
+            tmp = self.path.with_name(f".{self.path.name}.resume.tmp")
+            with gsd.hoomd.open(tmp, "w") as new:  # then renamed over: a kill leaves one
+                for frame in keep:                  # whole file
                     new.append(frame)
+            os.replace(tmp, self.path)
             self._file = gsd.hoomd.open(self.path, "a")
         else:
             self._file = gsd.hoomd.open(self.path, "w")

@@ -56,8 +56,8 @@ class SolventSummary:
         st = sim.state
         m = st.species[0].mass
         (relative, dof, total, square, self.nonfinite, self.first_bad, self.outside,
-         self.first_outside) = particle_summary(st.positions, st.velocities, st.box.lengths,
-                                                self.slabs, self.means)
+         self.first_outside) = particle_summary(st.positions, st.velocities, st.ids,
+                                                st.box.lengths, self.slabs, self.means)
         self.kT = m * relative / max(dof, 1)
         self.momentum = m * total
         self.kinetic_energy = 0.5 * m * square
@@ -101,7 +101,8 @@ class _SolventTemperature(MeanNear):
         self.summary = summary
 
     def warm_up(self, sim) -> None:
-        particle_summary(np.zeros((1, 3)), np.zeros((1, 3)), np.ones(3), 1, np.zeros((1, 3)))
+        particle_summary(np.zeros((1, 3)), np.zeros((1, 3)), np.zeros(1, np.int64), np.ones(3),
+                         1, np.zeros((1, 3)))
 
     def state_dict(self) -> dict:
         return {**super().state_dict(),
@@ -179,7 +180,7 @@ def srd_checks(integrator, kT: float, slabs: int, start: int,
         s = summary.update(sim)
         bad, where = s.nonfinite, ""
         if s.first_bad >= 0:
-            where = f"position or velocity of SRD particle id {int(sim.state.ids[s.first_bad])}"
+            where = f"position or velocity of SRD particle id {s.first_bad} (the lowest id)"
         if coupled is not None:
             c = coupled.colloids
             for label, a in (("position", c.positions), ("velocity", c.velocities),
@@ -195,9 +196,9 @@ def srd_checks(integrator, kT: float, slabs: int, start: int,
         s = summary.update(sim)
         if not s.outside:
             return 0.0, "none"
-        i = s.first_outside
+        i = int(np.flatnonzero(sim.state.ids == s.first_outside)[0])
         return s.outside / sim.state.N, (
-            f"{s.outside} particles, first SRD particle id {int(sim.state.ids[i])} at "
+            f"{s.outside} particles, the lowest id {s.first_outside} at "
             f"{np.array2string(sim.state.positions[i], precision=4)}")
 
     solvent = _SolventTemperature(summary, "solvent-temperature", "kT of the SRD particles "

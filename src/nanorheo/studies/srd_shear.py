@@ -380,10 +380,10 @@ def run(config: Config, out: str | Path | None = None, threads: int | None = Non
         status = "failed"
         raise
     finally:
-        res = results(job, status)
+        if out is not None and status not in ("failed", "stopped"):
+            checkpoint.save(out / "checkpoint.npz", sim, fp)  # before the results' last
+        res = results(job, status)                              # health sample
         if out is not None:
-            if status not in ("failed", "stopped"):
-                checkpoint.save(out / "checkpoint.npz", sim, fp)
             write_outputs(job, out, res)
             append_line(events, f"step {sim.timestep}: {res['status']} (health "
                         f"{res['health']['status']})")
