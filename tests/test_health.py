@@ -79,7 +79,7 @@ def test_drift_sees_a_slow_ramp_inside_the_mean_bound():
     """A 3 % ramp over the run: its mean is within 2 % of the target, its drift is not."""
     ramp = 0.985 + 0.03 * np.linspace(0, 1, 400)
     mean = MeanNear("t", "", _Series(ramp), 1.0, 0.02, 0.5)
-    drift = Drift(mean, 0.02)
+    drift = Drift(mean, 0.02, 0.5)
     _run(HealthMonitor([mean, drift]), 400)
     assert mean.status == OK
     assert drift.status == WARN and drift.measured == pytest.approx(0.03, rel=0.02)
@@ -104,7 +104,7 @@ def test_monitor_state_round_trip():
 
     def build():
         mean = MeanNear("t", "", _Series(values), 1.0, 0.02, 0.5, start=5)
-        return HealthMonitor([mean, Drift(mean, 0.02)])
+        return HealthMonitor([mean, Drift(mean, 0.02, 0.5)])
 
     straight, first = build(), build()
     _run(straight, 100)
@@ -188,14 +188,14 @@ def test_forced_drift_is_flagged_in_results_and_summary(monkeypatch, capsys):
 
 def test_runaway_temperature_stops_the_run_and_keeps_the_checkpoint(monkeypatch, tmp_path):
     _without_thermostat(monkeypatch)
-    with pytest.raises(SimulationError, match=r"health check 'solvent-temperature' failed at "
-                       r"step \d+: .*; the last checkpoint \(step 1000\) is kept"):
+    with pytest.raises(SimulationError, match=r"health check 'solvent-temperature-drift' "
+                       r"failed at step 700: .*; the last checkpoint \(step 500\) is kept"):
         srd_shear.run(_lees_edwards(0.05, 2000, checkpoint_every=500), tmp_path,
                       progress=False)
     res = json.loads((tmp_path / "results.json").read_text())
     assert res["status"] == "stopped" and res["health"]["status"] == FAIL
     with np.load(tmp_path / "checkpoint.npz") as ck:
-        assert int(ck["timestep"]) == 1000
+        assert int(ck["timestep"]) == 500
     assert "stopped" in (tmp_path / "run.log").read_text()
 
 

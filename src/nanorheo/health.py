@@ -248,10 +248,10 @@ class MeanNear(Check):
 class Drift(Check):
     """The drift of a :class:`MeanNear` quantity over the production: measure = |slope| x
     (span of the samples) / target, from a least-squares line; warn bound ``rel_warn`` plus
-    ``SIGMAS`` standard errors of the slope times the span. Reads the samples of ``of``, so it
-    must be sampled after it."""
+    ``SIGMAS`` standard errors of the slope times the span; stop when the drift less those
+    errors passes ``rel_stop``. Reads the samples of ``of``, so it must be sampled after it."""
 
-    def __init__(self, of: MeanNear, rel_warn: float, rel_stop: float = math.inf):
+    def __init__(self, of: MeanNear, rel_warn: float, rel_stop: float):
         super().__init__(rel_warn, rel_stop)
         self.of = of
         self.name = f"{of.name}-drift"
@@ -266,7 +266,7 @@ class Drift(Check):
         scale = abs(self.of.target)
         self._err = err * span / scale
         drift = slope * span / scale
-        return Reading(abs(drift), abs(drift),
+        return Reading(abs(drift), max(abs(drift) - SIGMAS * self._err, 0.0),
                        f"{drift:+.3g} of the target over the production ({span:.0f} steps)")
 
     def bounds(self) -> tuple[float, float]:

@@ -15,21 +15,21 @@ import math
 import numpy as np
 
 from nanorheo.analysis._kernels import particle_summary
-from nanorheo.health import Check, Conserved, Drift, Gauge, MeanNear, Reading
+from nanorheo.health import SIGMAS, Check, Conserved, Drift, Gauge, MeanNear, Reading
 
 #: relative deviation of a mean temperature from its target: warn, stop
 TEMPERATURE_WARN, TEMPERATURE_STOP = 0.02, 0.5
 #: colloid temperature (few particles, each coupled only through its surface): warn, stop
 COLLOID_TEMPERATURE_WARN, COLLOID_TEMPERATURE_STOP = 0.1, 1.0
-#: temperature drift over the production, relative to the target: warn
-DRIFT_WARN = 0.02
+#: temperature drift over the production, relative to the target: warn, stop
+DRIFT_WARN, DRIFT_STOP = 0.02, 0.5
 #: total momentum change / sqrt(N m kT) (conserved to rounding): warn, stop
 MOMENTUM_WARN, MOMENTUM_STOP = 1e-8, 1e-3
 #: total energy change / energy (pure SRD, no thermostat: conserved to rounding): warn, stop
 ENERGY_WARN, ENERGY_STOP = 1e-9, 1e-3
-#: |heat the thermostat took out / work the shear did - 1| (Lees–Edwards): warn, stop (none:
-#: eta's error is large early in a run; a runaway temperature stops the run instead)
-BUDGET_WARN, BUDGET_STOP = 0.05, math.inf
+#: |heat the thermostat took out / work the shear did - 1| (Lees–Edwards): warn, stop (the
+#: stop less SIGMAS relative errors of eta, which are large early in a run)
+BUDGET_WARN, BUDGET_STOP = 0.05, 0.5
 #: SRD particles pushed out of colloids per bounce: warn, stop
 PUSH_OUT_WARN, PUSH_OUT_STOP = 1e-3, 0.05
 #: SRD particles outside the box: stop beyond this share of all
@@ -118,7 +118,8 @@ class EnergyBudget(Check):
     """Lees–Edwards with the profile thermostat: over the production, the heat the thermostat
     took out plus the rise of the kinetic energy equals the work of the shear,
     eta gamma_dot^2 V t (eta as measured). measure = |(Q + dE) / W - 1|; warn bound plus
-    ``SIGMAS`` relative errors of eta."""
+    ``SIGMAS`` relative errors of eta; stop when the measure less those errors passes the stop
+    bound."""
 
     name = "energy-budget"
     description = ("heat taken out by the thermostat + kinetic energy rise vs work of the shear "
@@ -143,13 +144,13 @@ class EnergyBudget(Check):
         work = eta.value * rate**2 * sim.state.box.volume * (sim.time - self.time0)
         taken = self.thermostat.heat - self.heat0 + energy - self.energy0
         self._rel_err = abs(eta.stderr / eta.value) if eta.value else math.inf
-        ratio = taken / work if work > 0 else math.inf
-        return Reading(abs(ratio - 1.0), 0.0 if math.isfinite(ratio) else math.inf,
+        if not (work > 0 and math.isfinite(self._rel_err)):
+            return Reading(0.0, 0.0, f"heat {taken:.6g}, no measured work yet")
+        off = abs(taken / work - 1.0)
+        return Reading(off, max(off - SIGMAS * self._rel_err, 0.0),
                        f"heat {taken:.6g} against work {work:.6g}")
 
     def bounds(self) -> tuple[float, float]:
-        from nanorheo.health import SIGMAS
-
         return self.warn + SIGMAS * self._rel_err, self.stop
 
     def state_dict(self) -> dict:
@@ -208,7 +209,7 @@ def srd_checks(integrator, kT: float, slabs: int, start: int,
     checks: list[Check] = [
         Gauge("finite", "NaN or inf in positions, velocities or forces (count)", finite, 0.0,
               0.0),
-        solvent, Drift(solvent, DRIFT_WARN),
+        solvent, Drift(solvent, DRIFT_WARN, DRIFT_STOP),
         Gauge("lost-particles", "SRD particles outside the box, share of all", lost, 0.0,
               LOST_STOP_SHARE),
     ]
