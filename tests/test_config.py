@@ -115,9 +115,6 @@ def test_unknown_keys_rejected(data, field):
     ({"shear": {"method": "lees-edwards"}, "srd": {"thermostat": "none"}},
      "srd.thermostat = 'none': must not be 'none' with shear.method = 'lees-edwards': the shear "
      "heats the fluid without bound"),
-    ({"shear": {"method": "couette"}, "srd": {"thermostat": "none"}},
-     "srd.thermostat = 'none': must not be 'none' with shear.method = 'couette': the shear "
-     "heats the fluid: the walls take the heat out too slowly"),
     ({"srd": {"angular_momentum": True}, "shear": {"method": "couette"}},
      "shear.method = 'couette': must be 'muller-plathe' or 'none' with srd.angular_momentum"),
 ])
@@ -155,13 +152,11 @@ def test_missing_file(tmp_path):
 
 def test_thermostat_left_out_follows_the_shear():
     """Left out, the thermostat is the one the run needs to hold its temperature: the profile
-    thermostat under Lees–Edwards and Couette shear, mbs for SRD+a, none otherwise
-    (Müller-Plathe and the fluid at rest keep their energy exactly)."""
+    thermostat under Lees–Edwards shear, mbs for SRD+a, none otherwise (energy-conserving)."""
     assert cfg.parse({"shear": {"method": "lees-edwards"}}).srd.thermostat == "profile"
-    assert cfg.parse({"shear": {"method": "couette"}}).srd.thermostat == "profile"
     assert cfg.parse({"srd": {"angular_momentum": True}}).srd.thermostat == "mbs"
     assert cfg.parse({}).srd.thermostat == "none"
-    assert cfg.parse({"shear": {"method": "none"}}).srd.thermostat == "none"
+    assert cfg.parse({"shear": {"method": "couette"}}).srd.thermostat == "none"
     explicit = {"shear": {"method": "lees-edwards"}, "srd": {"thermostat": "mbs"}}
     assert cfg.parse(explicit).srd.thermostat == "mbs"
 

@@ -248,18 +248,14 @@ class Config(_Section):
             raise ConfigError("shear.method", self.shear.method,
                               "must be 'muller-plathe' or 'none' with srd.angular_momentum = true "
                               "(periodic boxes only)")
-        if self.srd.thermostat == "profile" and self.shear.method not in IMPOSED_SHEAR:
+        if self.srd.thermostat == "profile" and self.shear.method != "lees-edwards":
             raise ConfigError("srd.thermostat", "profile",
-                              "needs shear.method = 'lees-edwards' or 'couette' (the imposed "
-                              "flow profile)")
-        if self.shear.method in IMPOSED_SHEAR and self.srd.thermostat == "none":
-            why = ("heats the fluid without bound" if self.shear.method == "lees-edwards" else
-                   "heats the fluid: the walls take the heat out too slowly (kT +9 % at "
-                   "lambda 0.1, +42 % at 1.0, 0.05 / tau)")
+                              "needs shear.method = 'lees-edwards' (the imposed flow profile)")
+        if self.shear.method == "lees-edwards" and self.srd.thermostat == "none":
             raise ConfigError("srd.thermostat", "none",
-                              f"must not be 'none' with shear.method = '{self.shear.method}': "
-                              f"the shear {why} and the heat reads as viscosity; leave it out "
-                              "(the profile thermostat) or use 'profile', 'mbs' or 'rescale'")
+                              "must not be 'none' with shear.method = 'lees-edwards': the shear "
+                              "heats the fluid without bound and the heat reads as viscosity; "
+                              "leave it out (the profile thermostat) or use 'profile'")
         if self.shear.method == "lees-edwards" and self.srd.collision_period != 1:
             raise ConfigError("srd.collision_period", self.srd.collision_period,
                               "must be 1 with shear.method = 'lees-edwards'")
@@ -273,20 +269,15 @@ class Config(_Section):
             self.srd.collision_period
 
 
-#: shear methods that impose the flow u_x = gamma_dot (z - Lz/2) and heat the fluid
-IMPOSED_SHEAR = ("lees-edwards", "couette")
-
-
 def default_thermostat(method: str | None, angular_momentum: bool) -> str:
     """The thermostat of a run whose input leaves ``srd.thermostat`` out: ``"profile"`` for
-    Lees–Edwards and Couette shear (the shear's heat leaves relative to the imposed flow,
-    without touching the collisions, which a cell thermostat does: +5 % in eta; without one the
-    fluid heats), ``"mbs"`` for SRD+a (its collision does not keep the energy; SRD+a allows
-    only periodic boxes and Müller-Plathe), else ``"none"`` (the SRD collision and the
+    Lees–Edwards shear (the shear's heat leaves relative to the imposed flow, without touching
+    the collisions; without one the fluid heats without bound), ``"mbs"`` for SRD+a (its
+    collision does not keep the energy), else ``"none"`` (the SRD collision and the
     Müller-Plathe swaps keep the energy exactly)."""
-    if angular_momentum:
-        return "mbs"
-    return "profile" if method in IMPOSED_SHEAR else "none"
+    if method == "lees-edwards":
+        return "profile"
+    return "mbs" if angular_momentum else "none"
 
 
 def _allowed_range(loc: tuple) -> str | None:

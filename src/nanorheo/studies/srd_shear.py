@@ -121,10 +121,9 @@ def build(config: Config, threads: int | None = None) -> ShearRun:
         visc = CouetteViscosity(integ, profile, exclude=sh.exclude)
     elif sh.method == "lees-edwards":
         visc = LeesEdwardsViscosity(integ, profile, r.sample_every, coupled)
-    if c.thermostat == "profile":  # the imposed u_x = rate (z - Lz/2): walls at -+U/2
-        rate = sh.shear_rate if sh.method == "lees-edwards" else sh.wall_velocity / box.Lz
-        thermostat = ProfileThermostat(s.kT, rate)
-        sim.operations.updaters.append(thermostat)
+        if c.thermostat == "profile":
+            thermostat = ProfileThermostat(s.kT, sh.shear_rate)
+            sim.operations.updaters.append(thermostat)
     if visc is not None:
         sim.operations.computes.append(visc)
     pair_stress = None

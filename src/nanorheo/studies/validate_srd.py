@@ -72,9 +72,9 @@ VISCOSITY_CASES = {
 
 
 #: Couette flow between walls at -U/2 and +U/2 (shear rate 0.05 / tau) with the same fluid as
-#: viscosity-random-0.1, the viscous heat removed by the profile thermostat (the default for
-#: Couette: the virtual wall particles alone left the mean kT ~12 % high; a cell thermostat
-#: raises eta by ~4.7 % at lambda = 0.1, docs/srd.md).
+#: viscosity-random-0.1 (no thermostat, as there: the MBS cell thermostat itself raises eta by
+#: ~4.7 % at lambda = 0.1, measured alike with Müller-Plathe and Couette, see docs/srd.md). The
+#: virtual wall particles at kT carry the viscous heat out; the mean kT ends ~12 % high.
 COUETTE_CASE = {"srd": {"mean_free_path": 0.1},
                 "shear": {"method": "couette", "wall_velocity": 1.0},
                 "run": {"equilibration_steps": 5000, "production_steps": 100000}}
