@@ -147,3 +147,24 @@ def collide_angular(x, v, cell, ncells, R, shift, a0) -> np.ndarray:
         omega = np.linalg.pinv(inertia) @ dl
         out[idx] = v[idx].mean(axis=0) + rw + np.cross(omega, d)
     return out
+
+
+def particle_summary(x, v, ids, L, nslabs):
+    """The health pass over the particles, the obvious way (numpy, no NaN tricks)."""
+    ok = np.isfinite(x).all(axis=1) & np.isfinite(v).all(axis=1)
+    bad = int((~np.isfinite(x)).sum() + (~np.isfinite(v)).sum())
+    first_bad = int(ids[~ok].min()) if (~ok).any() else -1
+    xs, vs, idg = x[ok], v[ok], ids[ok]
+    outside = ((xs < 0) | (xs > L)).any(axis=1)
+    first_out = int(idg[outside].min()) if outside.any() else -1
+    k = np.clip(np.floor(xs[:, 2] * nslabs / L[2]).astype(int), 0, nslabs - 1)
+    means = np.zeros((nslabs, 3))
+    relative, occupied = 0.0, 0
+    for s in range(nslabs):
+        sel = vs[k == s]
+        if len(sel):
+            occupied += 1
+            means[s] = sel.mean(axis=0)
+            relative += ((sel - means[s]) ** 2).sum()
+    return (relative, 3 * (len(xs) - occupied), vs.sum(axis=0), (vs**2).sum(), bad, first_bad,
+            int(outside.sum()), first_out, means)

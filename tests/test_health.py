@@ -287,3 +287,26 @@ def test_cli_exit_code_of_a_stopped_run(tmp_path, capsys):
     err = capsys.readouterr().err.strip().splitlines()
     assert err[-1].startswith("nanorheo: stopped: step 0: colloid ")
     assert "moved" in err[-1] and "more than its radius" in err[-1]
+
+
+@pytest.mark.parametrize("broken", [False, True])
+def test_particle_summary_matches_its_naive_twin(broken):
+    import naive
+
+    from nanorheo.analysis._kernels import particle_summary
+
+    rng = np.random.default_rng(3)
+    n, L = 2000, np.array([4.0, 5.0, 6.0])
+    x, v = rng.random((n, 3)) * L, rng.normal(size=(n, 3))
+    ids = rng.permutation(n).astype(np.int64)
+    x[5, 0], x[7, 2] = -0.1, 6.5
+    if broken:
+        v[9, 1], x[11, 2], v[13] = np.nan, np.inf, np.nan
+    means = np.zeros((6, 3))
+    got = particle_summary(x, v, ids, L, 6, means)
+    want = naive.particle_summary(x, v, ids, L, 6)
+    assert got[0] == pytest.approx(want[0], rel=1e-12) and got[1] == want[1]
+    np.testing.assert_allclose(got[2], want[2], rtol=1e-12, atol=1e-12)
+    assert got[3] == pytest.approx(want[3], rel=1e-12)
+    assert got[4:] == want[4:8]
+    np.testing.assert_allclose(means, want[8], rtol=1e-12, atol=1e-14)

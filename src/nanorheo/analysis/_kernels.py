@@ -79,43 +79,64 @@ def particle_summary(x, v, ids, L, nslabs, means):
     each slab along z into ``means`` (nslabs, 3) and returns (sum of |v - slab mean|^2,
     degrees of freedom 3 (N - occupied slabs), sum of v (3,), sum of |v|^2, number of
     non-finite entries of x and v, the lowest id of such a particle (-1: none), number of
-    particles outside [0, L], the lowest id of those (-1)); particles with a non-finite entry are
-    left out of the sums. Serial: the sums, hence the results, do not depend on the thread
-    count."""
+    particles outside [0, L], the lowest id of those (-1)); particles with a non-finite entry
+    are left out of the sums. Serial: the sums, hence the results, do not depend on the
+    thread count. Non-finite entries are looked for only when the sums say there are some."""
     n = x.shape[0]
     counts = np.zeros(nslabs, dtype=np.int64)
     sums = np.zeros((nslabs, 3))
     squares = np.zeros((nslabs, 3))
     scale = nslabs / L[2]
-    bad = 0
-    bad_particles = 0
-    first_bad = -1
+    probe = 0.0  # NaN or inf if any entry is
     out = 0
     first_out = -1
     for i in range(n):
-        ok = True
-        inside = True
-        for d in range(3):
-            if not (math.isfinite(x[i, d]) and math.isfinite(v[i, d])):
-                bad += (0 if math.isfinite(x[i, d]) else 1) + (0 if math.isfinite(v[i, d])
-                                                                else 1)
-                ok = False
-            elif x[i, d] < 0.0 or x[i, d] > L[d]:
-                inside = False
-        if not ok:
-            bad_particles += 1
-            if first_bad < 0 or ids[i] < first_bad:
-                first_bad = ids[i]
-            continue
-        if not inside:
+        x0, x1, x2 = x[i, 0], x[i, 1], x[i, 2]
+        probe += x0 + x1 + x2
+        if x0 < 0.0 or x0 > L[0] or x1 < 0.0 or x1 > L[1] or x2 < 0.0 or x2 > L[2]:
             out += 1
             if first_out < 0 or ids[i] < first_out:
                 first_out = ids[i]
-        k = min(max(int(math.floor(x[i, 2] * scale)), 0), nslabs - 1)
+        k = min(max(int(math.floor(x2 * scale)) if x2 == x2 else 0, 0), nslabs - 1)
         counts[k] += 1
         for d in range(3):
             sums[k, d] += v[i, d]
             squares[k, d] += v[i, d] * v[i, d]
+    for k in range(nslabs):
+        for d in range(3):
+            probe += squares[k, d]
+    bad = 0
+    bad_particles = 0
+    first_bad = -1
+    if not math.isfinite(probe):  # find them, and sum again without them
+        out = 0
+        first_out = -1
+        for k in range(nslabs):
+            counts[k] = 0
+            for d in range(3):
+                sums[k, d] = 0.0
+                squares[k, d] = 0.0
+        for i in range(n):
+            nb = 0
+            for d in range(3):
+                nb += (0 if math.isfinite(x[i, d]) else 1) + (0 if math.isfinite(v[i, d])
+                                                              else 1)
+            if nb:
+                bad += nb
+                bad_particles += 1
+                if first_bad < 0 or ids[i] < first_bad:
+                    first_bad = ids[i]
+                continue
+            if (x[i, 0] < 0.0 or x[i, 0] > L[0] or x[i, 1] < 0.0 or x[i, 1] > L[1]
+                    or x[i, 2] < 0.0 or x[i, 2] > L[2]):
+                out += 1
+                if first_out < 0 or ids[i] < first_out:
+                    first_out = ids[i]
+            k = min(max(int(math.floor(x[i, 2] * scale)), 0), nslabs - 1)
+            counts[k] += 1
+            for d in range(3):
+                sums[k, d] += v[i, d]
+                squares[k, d] += v[i, d] * v[i, d]
     relative = 0.0
     total = np.zeros(3)
     square = 0.0
