@@ -4,27 +4,22 @@ momentum and angular momentum of a suspension with colloids over 1000 steps."""
 
 from __future__ import annotations
 
-import os
-import sys
-
+import naive
 import numba
 import numpy as np
 import pytest
 
-sys.path.insert(0, os.path.dirname(__file__))
-import naive  # noqa: E402
-
-from nanorheo.core import _kernels as core_kernels  # noqa: E402
-from nanorheo.core import rng  # noqa: E402
-from nanorheo.core.box import Box  # noqa: E402
-from nanorheo.core.cells import CellGrid  # noqa: E402
-from nanorheo.core.errors import ConfigError  # noqa: E402
-from nanorheo.simulation import Simulation  # noqa: E402
-from nanorheo.srd import SRDIntegrator  # noqa: E402
-from nanorheo.srd import _angular_kernels as A  # noqa: E402
-from nanorheo.srd import _kernels as K  # noqa: E402
-from nanorheo.srd.build import random_fluid  # noqa: E402
-from nanorheo.srd.walls import Walls  # noqa: E402
+from nanorheo.core import _kernels as core_kernels
+from nanorheo.core import rng
+from nanorheo.core.box import Box
+from nanorheo.core.cells import CellGrid
+from nanorheo.core.errors import ConfigError
+from nanorheo.simulation import Simulation
+from nanorheo.srd import SRDIntegrator
+from nanorheo.srd import _angular_kernels as A
+from nanorheo.srd import _kernels as K
+from nanorheo.srd.build import random_fluid
+from nanorheo.srd.walls import Walls
 
 RULES = {"random-axis": K.RULE_RANDOM_AXIS, "lammps": K.RULE_LAMMPS}
 

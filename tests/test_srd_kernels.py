@@ -4,26 +4,22 @@ thread-count and restart determinism, and the statistics of the collision rules.
 from __future__ import annotations
 
 import math
-import os
-import sys
 
+import naive
 import numba
 import numpy as np
 import pytest
 from scipy import stats
 
-sys.path.insert(0, os.path.dirname(__file__))
-import naive  # noqa: E402
-
-from nanorheo.core import _kernels as core_kernels  # noqa: E402
-from nanorheo.core import rng  # noqa: E402
-from nanorheo.core.box import Box  # noqa: E402
-from nanorheo.core.cells import CellGrid  # noqa: E402
-from nanorheo.core.state import State  # noqa: E402
-from nanorheo.simulation import Simulation  # noqa: E402
-from nanorheo.srd import SRDIntegrator  # noqa: E402
-from nanorheo.srd import _kernels as K  # noqa: E402
-from nanorheo.srd.build import random_fluid  # noqa: E402
+from nanorheo.core import _kernels as core_kernels
+from nanorheo.core import rng
+from nanorheo.core.box import Box
+from nanorheo.core.cells import CellGrid
+from nanorheo.core.state import State
+from nanorheo.simulation import Simulation
+from nanorheo.srd import SRDIntegrator
+from nanorheo.srd import _kernels as K
+from nanorheo.srd.build import random_fluid
 
 RULES = {"random-axis": K.RULE_RANDOM_AXIS, "lammps": K.RULE_LAMMPS}
 THERMOS = {"none": K.THERMO_NONE, "mbs": K.THERMO_MBS, "rescale": K.THERMO_RESCALE}

@@ -65,9 +65,9 @@ from nanorheo.fem.mesh import (
     check_mesh_size,
     check_order,
     identify_periodic,
-    load_ngsolve,
     sphere_radius,
 )
+from nanorheo.fem.spaces import ngsolve
 from nanorheo.io.files import jsonable
 
 #: Nitsche penalty gamma_N (times mu / h); K changes by -0.06 % / +0.04 % for 20 / 80 at h 0.1
@@ -89,7 +89,7 @@ PIN_FACE_DEFORMATION = True
 
 
 def _xfem():
-    load_ngsolve()
+    ngsolve()
     with contextlib.redirect_stdout(None):   # the add-on prints a banner on first import
         import xfem
         import xfem.lsetcurv
@@ -116,7 +116,7 @@ def fixed_mesh_cell(maxh: float, length: float = 1.0, order: int = 2) -> FixedMe
     """Mesh the periodic cube of edge ``length`` with element size ``maxh`` (same units) once.
     ``order``: Taylor–Hood velocity order and isoparametric order (2: P2/P1, the only one
     validated)."""
-    ng = load_ngsolve()
+    ng = ngsolve()
     from netgen.occ import Box, OCCGeometry, Pnt
 
     require(length > 0 and math.isfinite(length), "length", length, "must be positive")
@@ -295,7 +295,7 @@ def solve_cut_spheres(cell: FixedMeshCell, centers, radii_or_radius, *, viscosit
     indicator of |x - c_i| < a_i + maxh on the interface. ``zero_flux`` and ``threads`` as in
     :func:`solve_cut_sphere`.
     """
-    ng = load_ngsolve()
+    ng = ngsolve()
     xf = _xfem()
     from xfem.lsetcurv import LevelSetMeshAdaptation
 
@@ -604,6 +604,6 @@ if __name__ == "__main__":   # python -m nanorheo.fem.cutfem [maxh]
     import json
     import sys
 
-    load_ngsolve().SetNumThreads(1)
+    ngsolve().SetNumThreads(1)
     out = settling_run(float(sys.argv[1]) if len(sys.argv) > 1 else 0.1, echo=print)
     print(json.dumps({k: v for k, v in out.items() if k != "history"}, indent=1))

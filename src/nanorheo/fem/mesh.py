@@ -15,18 +15,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from nanorheo.core.errors import require
-from nanorheo.fem.spaces import check_element
-
-#: quiet Netgen/NGSolve unless the user asks (ngsolve.ngsglobals.msg_level)
-_MSG_LEVEL = 0
-
-
-def load_ngsolve():
-    """The ngsolve module (imported on first use), with its console output silenced."""
-    import ngsolve
-
-    ngsolve.ngsglobals.msg_level = _MSG_LEVEL
-    return ngsolve
+from nanorheo.fem.spaces import check_element, ngsolve
 
 
 @dataclass(frozen=True)
@@ -91,7 +80,7 @@ class Domain:
 
     @property
     def fluid_volume(self) -> float:
-        ng = load_ngsolve()
+        ng = ngsolve()
         return float(ng.Integrate(ng.CF(1.0) * ng.dx, self.mesh))
 
     @property
@@ -103,7 +92,7 @@ class Domain:
         Netgen refines the mesh in place: the returned Domain replaces this one, whose mesh
         (and any solution on it) must not be used afterwards."""
         self.mesh.ngmesh.Refine()
-        mesh = load_ngsolve().Mesh(self.mesh.ngmesh)
+        mesh = ngsolve().Mesh(self.mesh.ngmesh)
         mesh.Curve(self.order)
         return Domain(mesh, self.walls, self.periodic, self.cell_volume, self.spheres, self.maxh,
                       self.order, self.refinements + 1, self.description, dict(self.extra),
@@ -161,7 +150,7 @@ def periodic_spheres(centers, radius: float, length: float = 1.0, *, maxh: float
     ``element`` and ``order``: see :class:`Domain` and :func:`element_order`;
     ``sphere_maxh``: a finer mesh size on the sphere surfaces (default ``maxh``).
     """
-    ng = load_ngsolve()
+    ng = ngsolve()
     from netgen.occ import Box, OCCGeometry, Pnt
 
     require(length > 0 and math.isfinite(length), "length", length, "must be positive")
@@ -276,7 +265,7 @@ def symmetric_cubic_cell(volume_fraction: float, *, maxh: float, length: float =
     (``x_planes``) Stokes flow is symmetric under the mirror x -> -x combined with flow
     reversal, so u_y = u_z = 0 and p = 0 there (free normal traction). 8 copies.
     ``element``: "taylor-hood" or "mini" (:class:`Domain`)."""
-    ng = load_ngsolve()
+    ng = ngsolve()
     from netgen.occ import Box, OCCGeometry, Pnt, Sphere, X, Y, Z
 
     order = element_order(element, order)
@@ -313,7 +302,7 @@ def channel(length: float = 1.0, width: float = 1.0, height: float = 1.0, *, max
     Optionally spheres ``sphere0``, ``sphere1``, ... of ``radius`` at ``centers`` (inside the
     box, clear of each other, the walls and the periodic faces by ``min_gap`` x radius; mesh
     size ``sphere_maxh`` on their surfaces)."""
-    ng = load_ngsolve()
+    ng = ngsolve()
     from netgen.occ import Box, IdentificationType, OCCGeometry, Pnt, X, Y, Z
 
     for name, value in (("length", length), ("width", width), ("height", height)):
@@ -345,7 +334,7 @@ def spherical_shell(inner_radius: float, outer_radius: float, *, maxh: float,
                     order: int = 2, inner_maxh: float | None = None) -> Domain:
     """Fluid between a sphere ``sphere0`` (radius ``inner_radius``) and a concentric fixed
     spherical wall ``outer`` (for the rotating-sphere torque check)."""
-    ng = load_ngsolve()
+    ng = ngsolve()
     from netgen.occ import OCCGeometry, Pnt, Sphere
 
     require(inner_radius > 0, "inner_radius", inner_radius, "must be positive")
@@ -384,7 +373,7 @@ def sphere_in_uniform_flow(radius: float = 0.5, *, upstream: float = 32.0,
     the sphere, ``wake_maxh`` in a box around the axis from x = -3 radius to ``wake_length``
     behind the centre, and grows towards ``maxh`` far away.
     """
-    ng = load_ngsolve()
+    ng = ngsolve()
     from netgen.occ import Box, Glue, OCCGeometry, Pnt, Sphere, X, Y, Z
 
     require(radius > 0 and math.isfinite(radius), "radius", radius, "must be positive")

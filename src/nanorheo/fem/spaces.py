@@ -49,10 +49,16 @@ def dx(element: str = "taylor-hood"):
     return ngsolve().dx(bonus_intorder=bonus)
 
 
-def ngsolve():
-    from nanorheo.fem.mesh import load_ngsolve
+#: quiet Netgen/NGSolve unless the user asks (ngsolve.ngsglobals.msg_level)
+_MSG_LEVEL = 0
 
-    return load_ngsolve()
+
+def ngsolve():
+    """The ngsolve module (imported on first use), with its console output silenced."""
+    import ngsolve as ng
+
+    ng.ngsglobals.msg_level = _MSG_LEVEL
+    return ng
 
 
 @contextlib.contextmanager

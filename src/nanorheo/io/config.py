@@ -18,6 +18,13 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_valida
 from nanorheo.core.errors import ConfigError
 from nanorheo.health import HEALTH_EVERY
 from nanorheo.io.paths import describe, input_file
+from nanorheo.md.build import MAX_PACKING
+from nanorheo.srd.coupled import (
+    MAX_MD_STEPS,
+    MAX_VIRTUAL_DENSITY_RATIO,
+    MD_STEPS,
+    VIRTUAL_DENSITY_RATIO,
+)
 
 
 class _Section(BaseModel):
@@ -107,8 +114,6 @@ class ShearConfig(_Section):
 #: the most SRD particles a run may hold (~150 bytes each: 15 GB, within a 24 GB machine)
 MAX_PARTICLES = 10**8
 
-#: the largest volume fraction the random packing builder reaches (random close packing 0.64)
-MAX_PACKING = 0.55
 
 
 class ColloidConfig(_Section):
@@ -120,7 +125,8 @@ class ColloidConfig(_Section):
     radius: float = Field(2.0, gt=0, le=1000.0, description="colloid radius [length]; "
                                                              ">= system.a0 (report: 2 a0)")
     rule: Literal["no-slip", "bounce-back", "slip"] = "no-slip"
-    md_steps: int = Field(4, ge=1, le=1000, description="colloid MD sub-steps per SRD step")
+    md_steps: int = Field(MD_STEPS, ge=1, le=MAX_MD_STEPS,
+                          description="colloid MD sub-steps per SRD step")
     density_ratio: float = Field(1.0, gt=0, le=1e4, description="colloid / solvent mass "
                                                                 "density (1: neutrally buoyant)")
     potential: Literal["wca-expand", "none"] = "wca-expand"
@@ -129,7 +135,8 @@ class ColloidConfig(_Section):
                                                           "[length]; zero beyond 0.12 sigma")
     virtual: bool = Field(True, description="virtual particles in collision cells cut by "
                                             "colloids")
-    virtual_density_ratio: float = Field(3.0, gt=0, le=20.0,
+    virtual_density_ratio: float = Field(VIRTUAL_DENSITY_RATIO, gt=0,
+                                         le=MAX_VIRTUAL_DENSITY_RATIO,
                                          description="virtual-particle density / M (1: M per "
                                                      "full cell, Lamura et al.; 3: Stokes drag "
                                                      "at R = 2 a0, docs/colloids.md)")

@@ -42,14 +42,18 @@ def check_no_overlap(positions: np.ndarray, radii: np.ndarray, box: Box) -> None
                         f"overlap: centre distance {r:.6g} < a_i + a_j = {radii[i] + radii[j]:.6g}")
 
 
+#: the largest volume fraction the random packing reliably reaches (random close packing: 0.64)
+MAX_PACKING = 0.55
+
+
 def random_packing(box: Box, radius: float, phi: float | None = None, n: int | None = None,
                    seed: int = 0, max_iterations: int = 20000) -> np.ndarray:
     """Positions (n, 3) of non-overlapping spheres of ``radius`` at random in ``box``.
 
     Random centres, then overlaps are removed by steepest descent on the harmonic overlap
     energy sum (2a - r)^2 / 2 (pair form ``KIND_OVERLAP``), the radii inflated by 1e-6 during
-    the descent so the result has a margin. Works up to phi ~ 0.55; random close packing
-    (0.64) is the hard limit.
+    the descent so the result has a margin. Works up to phi ~ ``MAX_PACKING``; random close
+    packing (0.64) is the hard limit.
     """
     require((phi is None) != (n is None), "packing", (phi, n), "give exactly one of phi and n")
     require(radius > 0, "colloid radius", radius, "must be > 0")
@@ -62,9 +66,9 @@ def random_packing(box: Box, radius: float, phi: float | None = None, n: int | N
             f"must be < {RANDOM_CLOSE_PACKING} (random close packing)")
     require(min(box.lengths) > 2 * radius, "box", box.lengths.tolist(),
             f"every edge must exceed the colloid diameter {2 * radius}")
-    if phi_actual > 0.55:
-        warnings.warn(f"phi = {phi_actual:.3f} > 0.55: random packing may not converge",
-                      stacklevel=2)
+    if phi_actual > MAX_PACKING:
+        warnings.warn(f"phi = {phi_actual:.3f} > {MAX_PACKING}: random packing may not "
+                      "converge", stacklevel=2)
     rg = np.random.default_rng(seed)
     x = rg.random((n, 3)) * box.lengths
     grow = np.full(n, radius * (1.0 + 1e-6))

@@ -48,9 +48,11 @@ from nanorheo.srd.integrator import SRDIntegrator
 from nanorheo.srd.lees_edwards import wrap_sheared
 
 #: the default virtual-particle density / M for colloids (docs/colloids.md, "Surface
-#: coupling"; io.config.ColloidConfig repeats it), and the largest accepted
+#: coupling"), and the largest accepted
 VIRTUAL_DENSITY_RATIO = 3.0
 MAX_VIRTUAL_DENSITY_RATIO = 20.0
+#: the default colloid velocity-Verlet sub-steps per SRD step, and the most accepted
+MD_STEPS, MAX_MD_STEPS = 4, 1000
 
 
 class ColloidSRDIntegrator(Integrator):
@@ -78,7 +80,7 @@ class ColloidSRDIntegrator(Integrator):
     name = "integrator"
 
     def __init__(self, srd: SRDIntegrator, colloids: Colloids,
-                 potential: PairPotential | None = None, md_steps: int = 10,
+                 potential: PairPotential | None = None, md_steps: int = MD_STEPS,
                  rule: str = "no-slip", inside: str = "push-out", virtual: bool = True,
                  virtual_density_ratio: float = VIRTUAL_DENSITY_RATIO):
         require(srd.collision_period == 1, "srd.collision_period", srd.collision_period,

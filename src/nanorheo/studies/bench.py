@@ -15,6 +15,15 @@ import time
 
 import numba
 
+from nanorheo.backends.lammps import (
+    COLLOID_A0,
+    COLLOID_BOX,
+    COLLOID_DIAMETER,
+    COLLOID_LAMBDA,
+    COLLOID_LATTICE,
+    COLLOID_M,
+    COLLOID_NEVERY,
+)
 from nanorheo.core.box import Box
 from nanorheo.core.errors import require
 from nanorheo.simulation import Simulation, set_threads
@@ -108,16 +117,13 @@ def _lammps_side(cells, density, steps, lam, ranks, repeats, ours) -> dict:
             "lammps_version": runs[0].get("lammps_version"), "ratio_vs_lammps": ours / med}
 
 
-# The report-like colloid system of the SRD-colloid benchmark (issue 3): colloid diameter 1 in a
-# 10^3 box on a 7^3 lattice (phi ~ 0.18), a0 = 0.25, M = 5, lambda = 0.6 a0, no-slip, WCA
-# colloids, 10 MD steps per SRD collision, colloid mass density-matched.
-COLLOID_BOX = 10.0
-COLLOID_LATTICE = 7
-COLLOID_A0 = 0.25
 
 
-def build_srd_colloid(seed: int = 1, md_steps: int = 10, virtual: bool = True):
-    """The benchmark system as a Simulation (SRD fluid + ColloidSRDIntegrator)."""
+def build_srd_colloid(seed: int = 1, md_steps: int = COLLOID_NEVERY, virtual: bool = True):
+    """The benchmark system as a Simulation (SRD fluid + ColloidSRDIntegrator), the one LAMMPS
+    runs (:mod:`nanorheo.backends.lammps`, ``COLLOID_*``): colloids of diameter 1 in a 10^3
+    box on a 7^3 lattice (phi ~ 0.18), a0 = 0.25, M = 5, lambda = 0.6 a0, no-slip, WCA
+    colloids, 10 MD steps per SRD collision, colloid mass density-matched."""
     import math
 
     import numpy as np
@@ -132,19 +138,19 @@ def build_srd_colloid(seed: int = 1, md_steps: int = 10, virtual: bool = True):
     h = COLLOID_BOX / COLLOID_LATTICE
     g = (np.arange(COLLOID_LATTICE) + 0.5) * h
     c = np.array(np.meshgrid(g, g, g, indexing="ij")).reshape(3, -1).T.copy()
-    radius = 0.5
-    x = solvent_outside(box, c, np.full(len(c), radius), 5.0, a0=COLLOID_A0, seed=seed)
+    radius = 0.5 * COLLOID_DIAMETER
+    x = solvent_outside(box, c, np.full(len(c), radius), COLLOID_M, a0=COLLOID_A0, seed=seed)
     rg = np.random.default_rng(seed)
     v = rg.normal(0.0, 1.0, (len(x), 3))
     v -= v.mean(axis=0)
     state = State(box, x, v, species=[Species("srd")])
-    rho = 5.0 / COLLOID_A0**3
+    rho = COLLOID_M / COLLOID_A0**3
     colloids = Colloids(c, rg.normal(0.0, math.sqrt(1.0 / (rho * math.pi / 6)), (len(c), 3)),
                         np.zeros((len(c), 3)), radius, rho * math.pi / 6)
     sim = Simulation(state, seed=seed)
     wca = PairPotential("wca", rcut=2 ** (1 / 6) * 2 * radius + 1e-9, eps=1.0, sigma_add=0.0)
     sim.operations.integrator = ColloidSRDIntegrator(
-        SRDIntegrator(dt=0.6 * COLLOID_A0, a0=COLLOID_A0), colloids, wca, md_steps=md_steps,
+        SRDIntegrator(dt=COLLOID_LAMBDA, a0=COLLOID_A0), colloids, wca, md_steps=md_steps,
         rule="no-slip", virtual=virtual)
     return sim
 
