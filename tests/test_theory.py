@@ -128,3 +128,17 @@ def test_angular_momentum_lowers_the_collisional_viscosity():
     assert plus.angular_momentum and not plain.angular_momentum
     assert 0.3 < plus.nu_col / plain.nu_col < 0.5
     assert plus.D > plain.D
+
+
+def test_suspension_laws_agree_in_their_limits():
+    """Krieger–Dougherty and Quemada start as Einstein's 1 + 2.5 phi; Quemada is
+    Krieger–Dougherty with [eta] phi_c = 2; Einstein–Batchelor adds 6.2 phi^2."""
+    from nanorheo.theory.suspension import einstein_batchelor, krieger_dougherty, quemada
+
+    phi = np.array([1e-4, 1e-3])
+    for law in (krieger_dougherty(phi, 0.64), quemada(phi, 0.8)):
+        slope = (law - 1.0) / phi
+        assert slope == pytest.approx([2.5, 2.5], rel=5e-3)
+    assert quemada(0.3, 0.6) == pytest.approx(krieger_dougherty(0.3, 0.6, 2.0 / 0.6), rel=1e-14)
+    assert quemada(0.3, 0.6) == pytest.approx(4.0)
+    assert einstein_batchelor(0.1) == pytest.approx(1.312)

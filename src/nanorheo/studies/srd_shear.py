@@ -46,6 +46,7 @@ from nanorheo.srd.health import srd_checks
 from nanorheo.srd.lees_edwards import LeesEdwards, ProfileThermostat
 from nanorheo.srd.shear import MullerPlathe
 from nanorheo.srd.walls import Walls
+from nanorheo.theory.suspension import einstein_batchelor, krieger_dougherty
 
 
 @dataclass
@@ -161,12 +162,11 @@ def _colloid_integrator(config: Config, srd: SRDIntegrator,
 
 
 def relative_viscosity_theory(phi: float) -> dict:
-    """Reference eta/eta_s of hard spheres: Einstein–Batchelor 1 + 2.5 phi + 6.2 phi^2
-    (Batchelor, J. Fluid Mech. 83, 97 (1977)) and Krieger–Dougherty (1 - phi/phi_c)^(-2.5
-    phi_c) for phi_c = 0.58 and 0.64 (Krieger & Dougherty, Trans. Soc. Rheol. 3, 137 (1959))."""
-    return {"einstein_batchelor": 1.0 + 2.5 * phi + 6.2 * phi**2,
-            "krieger_dougherty_0.58": (1.0 - phi / 0.58) ** (-2.5 * 0.58),
-            "krieger_dougherty_0.64": (1.0 - phi / 0.64) ** (-2.5 * 0.64)}
+    """Reference eta/eta_s of hard spheres (:mod:`nanorheo.theory.suspension`):
+    Einstein–Batchelor, and Krieger–Dougherty for phi_c = 0.58 and 0.64."""
+    return {"einstein_batchelor": einstein_batchelor(phi),
+            "krieger_dougherty_0.58": float(krieger_dougherty(phi, 0.58)),
+            "krieger_dougherty_0.64": float(krieger_dougherty(phi, 0.64))}
 
 
 def srd_theory(config: Config) -> theory.SRDTransport:

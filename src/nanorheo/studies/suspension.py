@@ -26,6 +26,7 @@ from nanorheo.io.files import atomic_write_json
 from nanorheo.io.table import write_table
 from nanorheo.md.build import volume_fraction
 from nanorheo.studies import srd_shear
+from nanorheo.theory.suspension import einstein_batchelor, krieger_dougherty
 
 #: short- and long-time self-diffusion slopes d(D/D0)/dphi of hard spheres (Batchelor, J.
 #: Fluid Mech. 74, 1 (1976); 131, 155 (1983))
@@ -54,11 +55,6 @@ def at_radius(base: dict, radius: float) -> dict:
     d["colloids"]["radius"] = float(radius)
     cfg.parse(d)  # validate
     return d
-
-
-def krieger_dougherty(phi, phi_c: float, intrinsic: float = 2.5):
-    """eta/eta_s = (1 - phi/phi_c)^(-[eta] phi_c) (Krieger & Dougherty 1959)."""
-    return (1.0 - np.asarray(phi) / phi_c) ** (-intrinsic * phi_c)
 
 
 def fit_phi_c(phi: np.ndarray, eta_r: np.ndarray, err: np.ndarray) -> dict:
@@ -140,7 +136,7 @@ def viscosity_vs_phi(phis, base: dict | None = None, production_steps: int | Non
     eta_r = np.array([r["eta_r"] for r in rows])
     err = np.array([r["eta_r_err"] for r in rows])
     dilute = phi <= 0.1 + 1e-9
-    dev = eta_r[dilute] / (1 + 2.5 * phi[dilute] + 6.2 * phi[dilute] ** 2) - 1
+    dev = eta_r[dilute] / einstein_batchelor(phi[dilute]) - 1
     result = {"points": rows, "krieger_dougherty_fit": fit_phi_c(phi, eta_r, err),
               "krieger_dougherty_free_fit": fit_krieger_dougherty(phi, eta_r, err)
               if len(phi) >= 3 else None,
@@ -247,7 +243,7 @@ def _write_viscosity(out: Path, result: dict) -> None:
     x = np.linspace(0, max(cols["phi"].max(), 0.05) * 1.1, 100)
     series_plot(out / "viscosity_phi.png", cols["phi"], cols["eta_r"], cols["eta_r_err"],
                 r"$\phi$", r"$\eta/\eta_s$",
-                {"Einstein–Batchelor": (x, 1 + 2.5 * x + 6.2 * x**2),
+                {"Einstein–Batchelor": (x, einstein_batchelor(x)),
                  "Krieger–Dougherty, $\\phi_c$ = 0.58": (x, krieger_dougherty(x, 0.58)),
                  "Krieger–Dougherty, $\\phi_c$ = 0.64": (x, krieger_dougherty(x, 0.64)),
                  f"Krieger–Dougherty, fit $\\phi_c$ = {fit['phi_c']:.3f}":
@@ -350,7 +346,7 @@ def _diffusion_table(dilute: dict, rows: list[dict], box: dict) -> dict:
     def corrected(d, phi):
         if not cubic:
             return d
-        eta = box["eta_s"] * (1.0 + 2.5 * phi + 6.2 * phi**2)
+        eta = box["eta_s"] * einstein_batchelor(phi)
         return d + YEH_HUMMER_XI * box["kT"] / (6.0 * math.pi * eta * cells[0] * box["a0"])
 
     d0, d0_err = dilute["D"], dilute["D_err"]
