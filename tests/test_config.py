@@ -107,6 +107,9 @@ def test_unknown_keys_rejected(data, field):
      "srd.collision_period = 2: must be 1 with shear.method = 'lees-edwards'"),
     ({"colloids": {}, "srd": {"collision_period": 2}},
      "srd.collision_period = 2: must be 1 with colloids"),
+    ({"colloids": {"rule": "slip"}},
+     "colloids.rule = 'slip': needs srd.angular_momentum = true (and colloids.virtual = false): "
+     "the standard collision does not keep angular momentum"),
     ({"srd": {"angular_momentum": True, "thermostat": "profile"}},
      "srd.thermostat = 'profile': must be 'mbs' or 'rescale' with srd.angular_momentum = true"),
     ({"srd": {"angular_momentum": True, "thermostat": "none"}},

@@ -251,6 +251,12 @@ class Config(_Section):
             if self.srd.collision_period != 1:
                 raise ConfigError("srd.collision_period", self.srd.collision_period,
                                   "must be 1 with colloids")
+            if col.rule == "slip" and not self.srd.angular_momentum:
+                raise ConfigError("colloids.rule", "slip",
+                                  "needs srd.angular_momentum = true (and colloids.virtual = "
+                                  "false): the standard collision does not keep angular "
+                                  "momentum, and slip colloids then diffuse 1.25x too fast and "
+                                  "feel 0.81x of Stokes' drag (docs/colloids.md)")
         if self.srd.angular_momentum and self.shear.method in ("couette", "lees-edwards"):
             raise ConfigError("shear.method", self.shear.method,
                               "must be 'muller-plathe' or 'none' with srd.angular_momentum = true "

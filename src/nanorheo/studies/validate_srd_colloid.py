@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import functools
 from collections.abc import Callable
+from types import SimpleNamespace
 
 import numpy as np
 
@@ -39,27 +40,32 @@ def _totals(job) -> tuple[np.ndarray, np.ndarray, float, float]:
 
 
 def conservation(steps: int = 1000, rule: str = "no-slip") -> list[Check]:
-    """Total momentum and angular momentum over ``steps`` coupled steps (no thermostat, no
-    swaps): momentum to 1e-10 relative; angular momentum is reported against the same bound."""
+    """Total momentum over ``steps`` coupled steps (no thermostat, no swaps), to 1e-10
+    relative. (Angular momentum is no check here: the standard collision does not keep it,
+    dL / sum |r x p| ~ 5e-3 over 1000 steps, a property of the collision, docs/colloids.md;
+    SRD+a keeps it with the periodic image terms booked: tests/test_angular_momentum.py.)"""
     job = srd_shear.build(cfg.parse(_merge(SMALL, {"colloids": {"rule": rule}})))
-    P0, L0, sp, sl = _totals(job)
+    P0, _, sp, _ = _totals(job)
     job.sim.run(steps, progress=False)
-    P1, L1, _, _ = _totals(job)
+    P1, _, _, _ = _totals(job)
     dp = float(np.abs(P1 - P0).max() / sp)
-    dl = float(np.abs(L1 - L0).max() / sl)
     detail = {"steps": steps, "bounces": job.coupled.bounces, "pushed": job.coupled.pushed}
     return [Check(f"momentum-{rule}", dp < 1e-10, f"max |dP| / sum |p| = {dp:.2e}", "< 1e-10",
-                  detail),
-            Check(f"angular-momentum-{rule}", dl < 1e-10, f"max |dL| / sum |r x p| = {dl:.2e}",
-                  "< 1e-10 (the default collision does not keep L; SRD+a with the periodic "
-                  "image terms booked: tests/test_angular_momentum.py)",
                   detail)]
 
 
 def slip_energy(steps: int = 300) -> Check:
-    """Slip colloids without virtual particles or potential: kinetic energy conserved."""
-    job = srd_shear.build(cfg.parse(_merge(SMALL, {"colloids": {"rule": "slip", "virtual": False,
-                                                            "potential": "none"}})))
+    """Slip colloids (standard collision, which keeps the energy; no virtual particles, no
+    potential): the kinetic energy of solvent and colloids conserved. The SMALL suspension,
+    built from Python: the input refuses slip colloids with the standard collision."""
+    from nanorheo.core.box import Box
+    from nanorheo.md.build import random_packing
+    from nanorheo.studies.diffusion import colloids_in_fluid
+
+    box = Box(*SMALL["system"]["cells"])
+    centers = random_packing(box, 2.0, phi=SMALL["colloids"]["volume_fraction"], seed=1)
+    sim, integ = colloids_in_fluid(box, centers, "slip", 2.0, 0.1, 1, False, None)
+    job = SimpleNamespace(sim=sim, coupled=integ)
     st, col = job.sim.state, job.coupled.colloids
 
     def energy():
@@ -258,10 +264,10 @@ def checks(threads: int | None = None) -> dict[str, Callable[[], list[Check] | C
         "energy-slip": slip_energy,
         "input-rules": input_rules,
         "diffusion-no-slip": lambda: diffusion("no-slip", threads=threads),
-        "diffusion-slip": lambda: diffusion("slip", threads=threads),
         "drag-no-slip": lambda: drag("no-slip", threads=threads),
-        "drag-slip": lambda: drag("slip", threads=threads),
-        # slip colloids in SRD+a, against the measured solvent viscosity: D over five seeds
+        # slip colloids need SRD+a (the standard collision, refused for them by the input,
+        # gave D 1.25x and drag 0.81x: docs/colloids.md), against the measured solvent
+        # viscosity: D over five seeds
         # (one seed's D scatters by +-0.05, 1.00-1.13; ~30 min on one core), the drag over
         # 200 000 steps (~10 min; 60 000 left +-0.05, and two seeds 2 errors apart)
         "diffusion-slip-srda": lambda: _slip_srda(diffusion, "diffusion-slip-srda", threads,
