@@ -301,7 +301,7 @@ def test_suspension_run_is_bit_identical_for_threads_and_restart(tmp_path):
     solvent): 1 and 2 numba threads, and a checkpoint + restart, give the same particles and
     fluxes bit for bit (the parallel event grouping, virtual cells and impulses included)."""
     from nanorheo.io import config as cfg
-    from nanorheo.studies.validate_srd import restart_identical, threads_identical
+    from nanorheo.validate.srd import restart_identical, threads_identical
 
     config = cfg.parse({
         "system": {"cells": [10, 10, 20]},

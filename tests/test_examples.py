@@ -9,7 +9,7 @@ import pytest
 from nanorheo import cli
 from nanorheo.core.errors import ConfigError
 from nanorheo.io import config as cfg
-from nanorheo.studies import srd_shear
+from nanorheo.run import srd_shear
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 

@@ -24,8 +24,9 @@ from nanorheo.fem.slip import solve_stokes_slip
 from nanorheo.fem.spaces import ngsolve
 from nanorheo.fem.stokes import solve_stokes
 from nanorheo.srd.colloids import stokes_coefficient
-from nanorheo.studies import drag_array, poiseuille, validate_fem
+from nanorheo.studies import drag_array, poiseuille
 from nanorheo.studies.drag import periodic_array_factor, periodic_drag
+from nanorheo.validate import fem as validate_fem
 
 
 @pytest.fixture(scope="module")

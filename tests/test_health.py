@@ -24,8 +24,8 @@ from nanorheo.io import checkpoint
 from nanorheo.io import config as cfg
 from nanorheo.io.files import jsonable
 from nanorheo.operation import Operation
+from nanorheo.run import srd_shear
 from nanorheo.srd.lees_edwards import ProfileThermostat
-from nanorheo.studies import srd_shear
 
 
 class _Series:

@@ -12,10 +12,10 @@ from nanorheo import Box, Species, State
 from nanorheo.core import rng
 from nanorheo.core.cells import CellGrid
 from nanorheo.io import config as cfg
+from nanorheo.run import srd_shear
 from nanorheo.srd import _kernels as K
 from nanorheo.srd.lees_edwards import LeesEdwards
-from nanorheo.studies import srd_shear
-from nanorheo.studies.validate_srd import restart_identical, threads_identical
+from nanorheo.validate.srd import restart_identical, threads_identical
 
 
 def test_offset_wraps_into_the_box():

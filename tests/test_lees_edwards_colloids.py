@@ -218,7 +218,7 @@ def test_sheared_suspension_is_bit_identical_for_threads_and_restart(tmp_path):
     """A Lees–Edwards suspension (virtual particles, WCA colloids, profile thermostat): 1 and 2
     threads, and a checkpoint + restart, give the same particles and stress bit for bit."""
     from nanorheo.io import config as cfg
-    from nanorheo.studies.validate_srd import restart_identical, threads_identical
+    from nanorheo.validate.srd import restart_identical, threads_identical
 
     config = cfg.parse({
         "system": {"cells": [10, 10, 20]},

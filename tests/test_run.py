@@ -11,7 +11,7 @@ from nanorheo import cli
 from nanorheo.io import checkpoint
 from nanorheo.io import config as cfg
 from nanorheo.operation import Operation
-from nanorheo.studies import srd_shear
+from nanorheo.run import srd_shear
 
 TINY = """
 seed = 3
@@ -245,3 +245,14 @@ def test_bench_with_fewer_threads_than_the_pool_relaunches(capfd):
     res = json.loads(capfd.readouterr().out)
     assert res["threads"] == threads and res["particles"] == 5 * 64
     assert numba.config.NUMBA_NUM_THREADS >= threads
+
+
+def test_the_old_module_name_still_works_with_a_warning():
+    """``nanorheo.studies.srd_shear`` moved to ``nanorheo.run.srd_shear``."""
+    import importlib
+    import sys
+
+    sys.modules.pop("nanorheo.studies.srd_shear", None)
+    with pytest.warns(DeprecationWarning, match="moved to nanorheo.run.srd_shear"):
+        old = importlib.import_module("nanorheo.studies.srd_shear")
+    assert old.run is srd_shear.run and old.build is srd_shear.build

@@ -6,7 +6,7 @@ shows up as an unexpected pass (see docs/colloids.md).
 
 import pytest
 
-from nanorheo.studies import validate_srd_colloid as V
+from nanorheo.validate import srd_colloid as V
 
 FAST = ["conservation", "energy-slip", "input-rules"]
 SLOW = ["diffusion-no-slip", "drag-no-slip", "drag-no-slip-R4", "diffusion-slip-srda",

@@ -1,12 +1,12 @@
 """The full physics validation of the SRD solver (``nanorheo validate srd``), as slow tests.
 
 Run with ``python -m pytest -m slow``; each check states its own tolerance (see
-nanorheo.studies.validate_srd) and the figures go into docs/srd.md.
+nanorheo.validate.srd) and the figures go into docs/srd.md.
 """
 
 import pytest
 
-from nanorheo.studies import validate_srd
+from nanorheo.validate import srd as validate_srd
 
 SLOW = ["viscosity-random-0.1", "viscosity-random-1.0", "viscosity-lammps-0.6",
         "viscosity-angular-1.0",

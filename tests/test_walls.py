@@ -6,10 +6,10 @@ from numba import njit
 
 from nanorheo import Box, Simulation
 from nanorheo.io import config as cfg
+from nanorheo.run import srd_shear
 from nanorheo.srd import SRDIntegrator, _kernels
 from nanorheo.srd.build import random_fluid
 from nanorheo.srd.walls import Walls
-from nanorheo.studies import srd_shear
 
 
 @njit

@@ -235,7 +235,7 @@ def _parser() -> argparse.ArgumentParser:
 
 def _cmd_run(args) -> int:
     from nanorheo.io import config as cfg
-    from nanorheo.studies import srd_shear
+    from nanorheo.run import srd_shear
 
     config = cfg.load(args.config) if args.config else cfg.default()
     if args.print_config:
@@ -335,7 +335,7 @@ def _cmd_bench(args) -> int:
         # pool is exactly --threads
         env = {**os.environ, "NUMBA_NUM_THREADS": str(args.threads), _BENCH_CHILD: "1"}
         return subprocess.call([sys.executable, "-m", "nanorheo.cli", *args.argv], env=env)
-    from nanorheo.studies import bench
+    from nanorheo.bench import srd as bench
 
     if args.solver == "srd-colloid":
         res = bench.srd_colloid(args.srd_steps, args.threads, args.repeats,
@@ -368,7 +368,7 @@ def _int_list(text: str, field: str) -> list[int]:
 
 
 def _bench_fem(args) -> int:
-    from nanorheo.studies import bench_fem
+    from nanorheo.bench import fem as bench_fem
 
     methods = [m for m in args.methods.split(",") if m]
     for m in methods:
@@ -429,12 +429,13 @@ def _cmd_design(args) -> int:
 
 
 def _cmd_validate(args) -> int:
-    from nanorheo.studies import validate_srd, validate_srd_colloid
+    from nanorheo.validate import srd as validate_srd
+    from nanorheo.validate import srd_colloid as validate_srd_colloid
 
     only = args.only.split(",") if args.only else None
     echo = None if args.json else print
     if args.solver == "fem":
-        from nanorheo.studies import validate_fem
+        from nanorheo.validate import fem as validate_fem
 
         checks = validate_fem.run_all(threads=args.threads, only=only, echo=echo)
     elif args.solver == "srd-colloid":

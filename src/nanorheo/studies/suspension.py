@@ -1,7 +1,7 @@
 """Suspension studies over volume fraction and shear rate (the report's Figs. 6, 7 and 13).
 
 - :func:`viscosity_vs_phi`: relative viscosity eta/eta_s by Müller-Plathe shear at each phi
-  (one :func:`nanorheo.studies.srd_shear.run` per point, resumable from its checkpoint),
+  (one :func:`nanorheo.run.srd_shear.run` per point, resumable from its checkpoint),
   compared with Einstein–Batchelor and fitted with Krieger–Dougherty for phi_c.
 - :func:`viscosity_vs_rate`: eta/eta_s at one phi under Lees–Edwards shear at each imposed
   shear rate, against the Peclet number gamma R^2 / D0 (shear thinning).
@@ -25,7 +25,7 @@ from nanorheo.io import config as cfg
 from nanorheo.io.files import atomic_write_json
 from nanorheo.io.table import write_table
 from nanorheo.md.build import volume_fraction
-from nanorheo.studies import srd_shear
+from nanorheo.run import srd_shear
 from nanorheo.theory.suspension import einstein_batchelor, krieger_dougherty
 
 #: short- and long-time self-diffusion slopes d(D/D0)/dphi of hard spheres (Batchelor, J.
@@ -102,7 +102,7 @@ def fit_krieger_dougherty(phi: np.ndarray, eta_r: np.ndarray, err: np.ndarray) -
 
 
 def _viscosity_point(res: dict) -> dict:
-    """The suspension figures of one :func:`nanorheo.studies.srd_shear.run` result: phi,
+    """The suspension figures of one :func:`nanorheo.run.srd_shear.run` result: phi,
     colloids, eta/eta_s with its error, the pair forces' part of it (NaN without a pair
     potential), Einstein–Batchelor, wall time."""
     from nanorheo.health import warning_line
@@ -170,7 +170,7 @@ def viscosity_vs_rate(rates, phi: float, base: dict | None = None, steps=60_000,
                       out: str | Path | None = None, threads: int | None = None) -> dict:
     """eta/eta_s of the suspension at volume fraction ``phi`` under Lees–Edwards shear at each
     imposed shear rate of ``rates`` [1/tau] (profile thermostat), one resumable
-    :func:`nanorheo.studies.srd_shear.run` per rate; ``steps``: production steps, one number
+    :func:`nanorheo.run.srd_shear.run` per rate; ``steps``: production steps, one number
     or one per rate (the stress noise is rate-independent, so the error of eta grows as
     1/rate: equal errors take steps ~ 1/rate^2). ``base``: a config dict (default: the
     built-in default run). Also the weighted slope d(eta/eta_s)/d log10(Pe) (< 0: shear

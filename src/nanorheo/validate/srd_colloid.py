@@ -1,6 +1,6 @@
 """``nanorheo validate srd-colloid``: the SRD–colloid method's checks, measured against theory.
 
-Each check returns a :class:`~nanorheo.studies.validate_srd.Check`; the slow tests run the same
+Each check returns a :class:`~nanorheo.validate.checks.Check`; the slow tests run the same
 functions. The volume-fraction studies (D(phi), eta(phi)) take an hour or more on 2 cores and
 run only when named (``--only``) or with ``--long``.
 """
@@ -15,10 +15,11 @@ import numpy as np
 
 from nanorheo.core.errors import ConfigError
 from nanorheo.io import config as cfg
+from nanorheo.run import srd_shear
 from nanorheo.simulation import set_threads
-from nanorheo.studies import srd_shear
 from nanorheo.studies.diffusion import SRDA_THERMOSTAT
-from nanorheo.studies.validate_srd import Check, _merge, run_checks
+from nanorheo.validate.checks import Check, run_checks
+from nanorheo.validate.checks import merge as _merge
 
 #: a small suspension at rest: 12^3 cells, 6 colloids of radius 2 (phi = 0.12)
 SMALL = {"system": {"cells": [12, 12, 12]}, "shear": {"method": "none"},

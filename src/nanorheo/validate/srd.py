@@ -8,9 +8,7 @@ cannot drift apart.
 from __future__ import annotations
 
 import math
-import time
 from collections.abc import Callable
-from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
@@ -18,36 +16,11 @@ from nanorheo.core.box import Box
 from nanorheo.core.state import Species, State
 from nanorheo.io import checkpoint
 from nanorheo.io import config as cfg
+from nanorheo.run import srd_shear
 from nanorheo.simulation import Simulation, set_threads
 from nanorheo.srd import SRDIntegrator
 from nanorheo.srd.build import random_fluid
-from nanorheo.studies import srd_shear
-
-
-@dataclass
-class Check:
-    """One validation result."""
-
-    name: str
-    passed: bool
-    measured: str
-    expected: str
-    detail: dict = field(default_factory=dict)
-    wall_s: float = 0.0
-
-    def __post_init__(self):
-        self.passed = bool(self.passed)  # numpy comparisons give numpy bools
-
-    def to_dict(self) -> dict:
-        """Plain JSON-ready dict (numpy scalars and arrays converted)."""
-        from nanorheo.io.files import jsonable
-
-        return jsonable(asdict(self))
-
-    def line(self) -> str:
-        return (f"{'PASS' if self.passed else 'FAIL'}  {self.name:24s} measured {self.measured}"
-                f"  expected {self.expected}  ({self.wall_s:.0f} s)")
-
+from nanorheo.validate.checks import Check, merge, run_checks
 
 # Müller-Plathe runs: box 10 x 10 x 20 cells, M = 5; swap rates chosen per mean free path so
 # the shear rate is ~0.03-0.05 / tau (linear regime). Run lengths: 2 sigma < 2 % with margin;
@@ -85,16 +58,6 @@ COUETTE_CASE = {"srd": {"mean_free_path": 0.1},
 LEES_EDWARDS_CASE = {"srd": {"mean_free_path": 0.1, "thermostat": "profile"},
                      "shear": {"method": "lees-edwards", "shear_rate": 0.05},
                      "run": {"equilibration_steps": 5000, "production_steps": 200000}}
-
-
-def _merge(base: dict, extra: dict) -> dict:
-    out = {k: dict(v) if isinstance(v, dict) else v for k, v in base.items()}
-    for k, v in extra.items():
-        if isinstance(v, dict):
-            out.setdefault(k, {}).update(v)
-        else:
-            out[k] = v
-    return out
 
 
 def _per_cell(cell: np.ndarray, a: np.ndarray, ncells: int) -> np.ndarray:
@@ -194,7 +157,7 @@ def maxwell_boltzmann(seed: int = 2, collisions: int = 100) -> Check:
 
 def viscosity(name: str, threads: int | None = None, overrides: dict | None = None) -> Check:
     """Müller-Plathe viscosity against kinetic theory: within 3 %, 2 sigma below 2 %."""
-    config = cfg.parse(_merge(VISCOSITY_CASES[name], overrides or {}))
+    config = cfg.parse(merge(VISCOSITY_CASES[name], overrides or {}))
     res = srd_shear.run(config, None, threads=threads, progress=False)
     m = res["measured"]
     ratio, err = m["viscosity_over_theory"]["value"], m["viscosity_over_theory"]["stderr"]
@@ -211,7 +174,7 @@ def flux_linearity(threads: int | None = None, periods=(1, 2, 4, 8, 16)) -> Chec
     """Momentum flux versus shear rate over 5 swap rates: R^2 > 0.999 (report Fig. 5)."""
     rates, fluxes = [], []
     for p in periods:
-        config = cfg.parse(_merge(VISCOSITY_CASES["viscosity-random-0.1"],
+        config = cfg.parse(merge(VISCOSITY_CASES["viscosity-random-0.1"],
                                   {"shear": {"swap_period": p},
                                    "run": {"production_steps": 40000}}))
         res = srd_shear.run(config, None, threads=threads, progress=False)
@@ -364,25 +327,3 @@ def run_all(threads: int | None = None, only: list[str] | None = None,
     set_threads(threads)
     table = checks(threads)
     return run_checks(table, list(table) if only is None else only, echo)
-
-
-def run_checks(table: dict, names: list[str],
-               echo: Callable[[str], None] | None = print) -> list[Check]:
-    """Run the named checks of ``table`` (each returning a Check or a list of them), timing
-    each and echoing one line per Check; unknown names are a one-line error."""
-    unknown = [n for n in names if n not in table]
-    if unknown:
-        from nanorheo.core.errors import ConfigError
-
-        raise ConfigError("--only", ",".join(unknown), f"must be among {', '.join(table)}")
-    done = []
-    for name in names:
-        t0 = time.perf_counter()
-        result = table[name]()
-        wall = time.perf_counter() - t0
-        for c in result if isinstance(result, list) else [result]:
-            c.wall_s = wall
-            done.append(c)
-            if echo is not None:
-                echo(c.line())
-    return done

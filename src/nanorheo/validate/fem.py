@@ -10,7 +10,7 @@ from nanorheo.fem.mesh import simple_cubic_cell, spherical_shell
 from nanorheo.fem.spaces import ngsolve
 from nanorheo.fem.stokes import solve_stokes
 from nanorheo.studies import drag_array, poiseuille, sphere_drag
-from nanorheo.studies.validate_srd import Check, run_checks
+from nanorheo.validate.checks import Check, run_checks
 
 
 def poiseuille_check(threads: int | None = None, maxh: float = 0.3) -> list[Check]:

@@ -52,7 +52,7 @@ def fem(levels: int = 3, maxh: float = 0.2, threads=(1, 2), methods=("coupled", 
     for method in methods:
         for nt in threads:
             for level in range(levels):
-                args = [sys.executable, "-m", "nanorheo.studies.bench_fem", str(level), method,
+                args = [sys.executable, "-m", "nanorheo.bench.fem", str(level), method,
                         str(nt), str(maxh), velocity_solver, str(dt)]
                 done = subprocess.run(args, capture_output=True, text=True,
                                       env={**os.environ, "OMP_NUM_THREADS": str(nt)})

@@ -1,0 +1,1 @@
+"""Throughput benchmarks, one module per solver (``nanorheo bench ...``), LAMMPS side by side."""
