@@ -179,7 +179,9 @@ def test_forced_drift_is_flagged_in_results_and_summary(monkeypatch, capsys):
     assert res["status"] == "warning" and res["health"]["status"] == WARN
     for name in ("solvent-temperature", "solvent-temperature-drift"):
         assert checks[name]["status"] == WARN, checks[name]
-    cli._summary(res)
+    from nanorheo.cli.run import summary
+
+    summary(res)
     out = capsys.readouterr()
     assert "status warning;" in out.out and "health warn: " in out.out
     assert "WARNING: solvent-temperature " in out.out
