@@ -1,11 +1,12 @@
-"""LAMMPS ``fix srd`` reference backend for pure SRD fluids.
+"""LAMMPS ``fix srd`` reference backend: the pure SRD fluid and the SRD-colloid benchmark
+system (``COLLOID_*``, ``run_srd_colloid``).
 
 This module runs LAMMPS (through its Python wrapper, always in a separate
-process, optionally under ``mpiexec``) on exactly the pure-SRD problem that
+process, optionally under ``mpiexec``) on exactly the problems that
 :mod:`nanorheo` solves natively, so that throughput and physics can be compared
 side by side.
 
-Problem definition (LAMMPS ``units lj``; all quantities reduced by the SRD
+Pure SRD problem definition (LAMMPS ``units lj``; all quantities reduced by the SRD
 cell size ``a0``, the particle mass ``m`` and the thermal energy ``kT``):
 
 * cubic, fully periodic box of ``cells**3`` SRD cells of edge ``a0 = 1``

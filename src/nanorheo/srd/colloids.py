@@ -3,8 +3,9 @@
 This module holds the exchange step: after the solvent streamed for dt, SRD particles that
 entered a colloid are bounced off it at the time of impact (slip or stochastic no-slip, see
 :mod:`nanorheo.srd._colloid_kernels`), and the colloids receive the impulse, the angular
-impulse and the matching position correction. Driving the colloids with MD sub-steps and the
-collision cells cut by colloids are built on top of this (issue 3, in progress).
+impulse and the matching position correction. The colloids' MD sub-steps and the virtual
+particles of collision cells cut by colloids are built on top of this
+(:mod:`nanorheo.srd.coupled`).
 """
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""Drag on one colloid pulled at constant velocity through the SRD solvent (issue 3).
+"""Drag on one colloid pulled at constant velocity through the SRD solvent.
 
 The colloid sits in a periodic box, i.e. in a simple cubic array of spheres, so the measured
 drag is compared with Stokes' law times the periodic-array factor K of x = R/L. In the
