@@ -91,5 +91,5 @@ def test_pair_in_shear_checks_its_health_after_every_solve():
         pair.health.act(pair, 2)
     pair.motion.velocity[1, 0] = np.nan
     with pytest.raises(HealthStop, match="'finite' failed at step 3: 1 > stop bound 0 .*"
-                       "velocity of particle id 1"):
+                       "velocity of sphere 1"):
         pair.health.act(pair, 3)

@@ -111,28 +111,31 @@ class Check:
 
 
 class Finite(Check):
-    """No NaN or inf in any of ``arrays(sim)`` (label -> (array, ids or None)); measure: the
-    number of non-finite entries. Any is a stop: the state is gone."""
+    """No NaN or inf in any of ``arrays(sim)`` (label -> (array, ids or None), the label naming
+    its particles, e.g. "velocity of colloid"); ``counted(sim) -> (count, where)`` adds a count
+    made elsewhere (the solvent's, by its summary kernel). measure: the number of non-finite
+    entries; any is a stop: the state is gone."""
 
     name = "finite"
     description = "NaN or inf in positions, velocities or forces (count)"
 
-    def __init__(self, arrays: Callable[[], dict]):
+    def __init__(self, arrays: Callable[[object], dict],
+                 counted: Callable[[object], tuple[int, str]] | None = None):
         super().__init__(0.0, 0.0)
-        self.arrays = arrays
+        self.arrays, self.counted = arrays, counted
 
     def sample(self, sim, timestep: int) -> Reading:
-        bad, where = 0, ""
+        bad, where = self.counted(sim) if self.counted is not None else (0, "")
         for label, (a, ids) in self.arrays(sim).items():
             ok = np.isfinite(a)
             n = int(ok.size - np.count_nonzero(ok))
             if n and not where:
                 rows = np.flatnonzero(~ok.reshape(len(a), -1).all(axis=1))
                 first = int(ids[rows].min()) if ids is not None else int(rows[0])
-                where = f"{label} of particle id {first}" + (
-                    f" and {len(rows) - 1} more" if len(rows) > 1 else "")
+                where = f"{label} {first}" + (f" and {len(rows) - 1} more" if len(rows) > 1
+                                              else "")
             bad += n
-        return Reading(bad, bad, where)
+        return Reading(bad, bad, where or "none")
 
 
 class _Moments:

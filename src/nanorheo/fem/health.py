@@ -22,9 +22,10 @@ def dem_checks(radius: float, height: float) -> list[Check]:
 
     def arrays(run):
         m = run.motion
-        return {"centre": (run.centers, None), "velocity": (m.velocity, None),
-                "angular velocity": (m.angular_velocity, None),
-                "force": (m.force_fixed, None), "resistance": (m.resistance, None)}
+        return {"centre of sphere": (run.centers, None), "velocity of sphere": (m.velocity, None),
+                "angular velocity of sphere": (m.angular_velocity, None),
+                "force on sphere": (m.force_fixed, None),
+                "resistance matrix row": (m.resistance, None)}
 
     def symmetry(run):
         r = run.motion.resistance

@@ -15,7 +15,7 @@ import math
 import numpy as np
 
 from nanorheo.analysis._kernels import particle_summary
-from nanorheo.health import SIGMAS, Check, Conserved, Drift, Gauge, MeanNear, Reading
+from nanorheo.health import SIGMAS, Check, Conserved, Drift, Finite, Gauge, MeanNear, Reading
 
 #: relative deviation of a mean temperature from its target: warn, stop
 TEMPERATURE_WARN, TEMPERATURE_STOP = 0.02, 0.5
@@ -177,21 +177,19 @@ def srd_checks(integrator, kT: float, slabs: int, start: int,
     the colloids' checks."""
     summary = SolventSummary(slabs, coupled)
 
-    def finite(sim):
+    def solvent_nonfinite(sim):
         s = summary.update(sim)
-        bad, where = s.nonfinite, ""
-        if s.first_bad >= 0:
-            where = f"position or velocity of SRD particle id {s.first_bad} (the lowest id)"
-        if coupled is not None:
-            c = coupled.colloids
-            for label, a in (("position", c.positions), ("velocity", c.velocities),
-                             ("angular velocity", c.angular_velocities),
-                             ("force", coupled.forces)):
-                rows = np.flatnonzero(~np.isfinite(a).all(axis=1))
-                bad += int((~np.isfinite(a)).sum())
-                if len(rows) and not where:
-                    where = f"{label} of colloid {int(rows[0])}"
-        return bad, where or "none"
+        return s.nonfinite, (f"position or velocity of SRD particle id {s.first_bad} (the "
+                             "lowest id)" if s.first_bad >= 0 else "")
+
+    def colloid_arrays(sim):
+        if coupled is None:
+            return {}
+        c = coupled.colloids
+        return {"position of colloid": (c.positions, None),
+                "velocity of colloid": (c.velocities, None),
+                "angular velocity of colloid": (c.angular_velocities, None),
+                "force on colloid": (coupled.forces, None)}
 
     def lost(sim):
         s = summary.update(sim)
@@ -207,8 +205,7 @@ def srd_checks(integrator, kT: float, slabs: int, start: int,
                                   summary.solvent_kT, kT, TEMPERATURE_WARN, TEMPERATURE_STOP,
                                   start)
     checks: list[Check] = [
-        Gauge("finite", "NaN or inf in positions, velocities or forces (count)", finite, 0.0,
-              0.0),
+        Finite(colloid_arrays, solvent_nonfinite),
         solvent, Drift(solvent, DRIFT_WARN, DRIFT_STOP),
         Gauge("lost-particles", "SRD particles outside the box, share of all", lost, 0.0,
               LOST_STOP_SHARE),
