@@ -43,3 +43,10 @@ def point_health(points: list[dict], key: str) -> None:
     for p in points:
         for line in p.get("health_warnings", []):
             print(f"{key} {p[key]:.4g}: {line}")
+
+
+def print_table(rows: list[dict], columns: list[tuple[str, str, int, str]]) -> None:
+    """A header line and one line per row; ``columns``: (header, key, width, format spec)."""
+    print(" ".join(f"{head:>{width}s}" for head, _, width, _ in columns))
+    for r in rows:
+        print(" ".join(f"{r[key]:{width}{spec}}" for _, key, width, spec in columns))

@@ -6,9 +6,13 @@ import json
 import sys
 from pathlib import Path
 
-from nanorheo.cli.common import base_config, health_lines, numbers, point_health
+from nanorheo.cli.common import base_config, health_lines, numbers, point_health, print_table
 from nanorheo.core.errors import NanorheoError, require
 from nanorheo.io.paths import input_dir, output_dir
+
+#: the relative viscosity and its pair forces' part, with errors, as printed by the studies
+_ETA_COLUMNS = [("eta/eta_s", "eta_r", 10, ".4f"), ("stderr", "eta_r_err", 8, ".4f"),
+                ("pair", "eta_r_pair", 8, ".4f"), ("stderr", "eta_r_pair_err", 8, ".4f")]
 
 
 def command(args) -> int:
@@ -35,12 +39,8 @@ def command(args) -> int:
         out = output_dir(args.out or Path("runs") / args.study, "--out")
     if args.study == "viscosity-phi":
         res = suspension.viscosity_vs_phi(phis, base, args.steps, out, args.threads)
-        print(f"{'phi':>7s} {'eta/eta_s':>10s} {'stderr':>8s} {'pair':>8s} {'stderr':>8s} "
-              f"{'E-B':>7s}")
-        for r in res["points"]:
-            print(f"{r['phi']:7.4f} {r['eta_r']:10.4f} {r['eta_r_err']:8.4f} "
-                  f"{r['eta_r_pair']:8.4f} {r['eta_r_pair_err']:8.4f} "
-                  f"{r['einstein_batchelor']:7.4f}")
+        print_table(res["points"], [("phi", "phi", 7, ".4f"), *_ETA_COLUMNS,
+                                    ("E-B", "einstein_batchelor", 7, ".4f")])
         point_health(res["points"], "phi")
         f = res["krieger_dougherty_fit"]
         print(f"Krieger–Dougherty fit: phi_c = {f['phi_c']:.3f} "
@@ -149,12 +149,8 @@ def _study_rate(args) -> int:
     out = output_dir(args.out or Path("runs") / args.study, "--out")
     res = suspension.viscosity_vs_rate(rates, args.phi, base,
                                        steps[0] if len(steps) == 1 else steps, out, args.threads)
-    print(f"{'rate':>9s} {'Pe':>7s} {'eta/eta_s':>10s} {'stderr':>8s} {'pair':>8s} "
-          f"{'stderr':>8s} {'steps':>8s}")
-    for r in res["points"]:
-        print(f"{r['shear_rate']:9.5f} {r['peclet']:7.3f} {r['eta_r']:10.4f} "
-              f"{r['eta_r_err']:8.4f} {r['eta_r_pair']:8.4f} {r['eta_r_pair_err']:8.4f} "
-              f"{r['steps']:8d}")
+    print_table(res["points"], [("rate", "shear_rate", 9, ".5f"), ("Pe", "peclet", 7, ".3f"),
+                                *_ETA_COLUMNS, ("steps", "steps", 8, "d")])
     point_health(res["points"], "shear_rate")
     t = res["shear_thinning"]
     print(f"phi = {res['points'][0]['phi']:.4f}: d(eta/eta_s)/d log10(Pe) = "
