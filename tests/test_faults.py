@@ -15,26 +15,13 @@ import time
 import gsd.hoomd
 import numpy as np
 import pytest
+from inputs import small_fluid_toml
 
 from nanorheo import cli
 
-CONFIG = """
-seed = 4
-[system]
-cells = [6, 6, 12]
-[shear]
-slabs = 12
-swap_period = 6
-[run]
-equilibration_steps = 200
-production_steps = 4800
-blocks = 4
-log_every = 100
-trajectory_every = 250
-trajectory_max_particles = 50
-checkpoint_every = 500
-health_every = 50
-"""
+CONFIG = small_fluid_toml(seed=4, equilibration_steps=200, production_steps=4800, blocks=4,
+                          log_every=100, trajectory_every=250, trajectory_max_particles=50,
+                          checkpoint_every=500, health_every=50)
 
 
 @pytest.fixture(scope="module")

@@ -6,6 +6,7 @@ from types import SimpleNamespace
 
 import numpy as np
 import pytest
+from inputs import small_fluid
 
 from nanorheo import cli
 from nanorheo.core.errors import SimulationError
@@ -116,9 +117,8 @@ def test_monitor_state_round_trip():
     assert [c.to_dict() for c in second.checks] == [c.to_dict() for c in straight.checks]
 
 
-TINY = {"seed": 3, "system": {"cells": [6, 6, 12]}, "shear": {"slabs": 12, "swap_period": 6},
-        "run": {"equilibration_steps": 200, "production_steps": 800, "blocks": 4,
-                "log_every": 100, "trajectory_every": 0}}
+TINY = small_fluid(seed=3, equilibration_steps=200, production_steps=800, blocks=4,
+                   log_every=100, trajectory_every=0)
 
 
 def test_healthy_srd_run_reports_every_check_ok(tmp_path):

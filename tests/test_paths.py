@@ -7,22 +7,12 @@ import tempfile
 from pathlib import Path
 
 import pytest
+from inputs import small_fluid_toml
 
 from nanorheo import cli
 
-GOOD = """
-[system]
-cells = [6, 6, 12]
-[shear]
-slabs = 12
-swap_period = 6
-[run]
-equilibration_steps = 0
-production_steps = 20
-blocks = 2
-sample_every = 10
-trajectory_every = 0
-"""
+GOOD = small_fluid_toml(equilibration_steps=0, production_steps=20, blocks=2, sample_every=10,
+                        trajectory_every=0)
 
 #: (command words before the argument, how the argument is given, its name in the message)
 CONFIG_ARGS = [

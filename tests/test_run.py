@@ -6,6 +6,7 @@ import json
 import gsd.hoomd
 import numpy as np
 import pytest
+from inputs import small_fluid_toml
 
 from nanorheo import cli
 from nanorheo.io import checkpoint
@@ -13,21 +14,8 @@ from nanorheo.io import config as cfg
 from nanorheo.operation import Operation
 from nanorheo.run import srd_shear
 
-TINY = """
-seed = 3
-[system]
-cells = [6, 6, 12]
-[shear]
-slabs = 12
-swap_period = 6
-[run]
-equilibration_steps = 200
-production_steps = 800
-blocks = 4
-log_every = 100
-trajectory_every = 250
-trajectory_max_particles = 100
-"""
+TINY = small_fluid_toml(seed=3, equilibration_steps=200, production_steps=800, blocks=4,
+                        log_every=100, trajectory_every=250, trajectory_max_particles=100)
 
 
 @pytest.fixture
