@@ -3,6 +3,7 @@ walls, and Lees–Edwards (imposed shear rate, measured momentum flux)."""
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -10,6 +11,7 @@ import numpy as np
 from nanorheo.analysis._kernels import sheared_kinetic_flux
 from nanorheo.analysis.blocks import blocked_jackknife_ratio
 from nanorheo.analysis.profiles import SlabProfile
+from nanorheo.core.errors import require
 from nanorheo.operation import Operation
 from nanorheo.trigger import On
 
@@ -36,7 +38,7 @@ def branch_gradients(profile: np.ndarray, centers: np.ndarray, exclude: int = 1)
 def branch_windows(slabs: int, exclude: int, lengths) -> np.ndarray:
     """The z windows (2, 3) of (lo, hi, weight) of the two Müller-Plathe branches where
     :func:`branch_gradients` fits the profile, weighted +-1 / (2 V_window): the windowed pair
-    virial with them (:func:`nanorheo.md._kernels.window_length`) is (Pi_lower - Pi_upper) / 2,
+    virial with them (:func:`nanorheo.force._kernels.window_length`) is (Pi_lower - Pi_upper) / 2,
     minus the momentum flux j the branches carry [pressure]."""
     lx, ly, lz = (float(v) for v in lengths)
     width = lz / slabs
@@ -207,7 +209,7 @@ class LeesEdwardsViscosity(Operation):
         self.integrator, self.profile, self.coupled = integrator, profile, coupled
         self.coupling: list[float] = []
         self._cpl_mark = (0.0, 0)
-        self.rate = integrator.lees_edwards.shear_rate
+        self.rate = math.nan  # the box's shear rate, read at attach
         self.kinetic: list[float] = []
         self.collisional: list[float] = []
         self.flux: list[float] = []
@@ -219,6 +221,8 @@ class LeesEdwardsViscosity(Operation):
     def attach(self, sim) -> None:
         self._dt = sim.operations.integrator.dt
         self._volume = sim.state.box.volume
+        self.rate = sim.state.box.shear_rate
+        require(self.rate != 0.0, "shear.method", "lees-edwards", "needs a box with a shear rate")
 
     def act(self, sim, timestep: int) -> None:
         if timestep <= self.profile.start:

@@ -1056,7 +1056,7 @@ def run_srd_colloid(
 
 
 # ----------------------------------------------------------------------------
-# pair potentials, tabulated by LAMMPS (for cross-checks of nanorheo.md.pair)
+# pair potentials, tabulated by LAMMPS (for cross-checks of nanorheo.force.formulas)
 # ----------------------------------------------------------------------------
 
 

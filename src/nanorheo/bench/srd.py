@@ -129,9 +129,10 @@ def build_srd_colloid(seed: int = 1, md_steps: int = COLLOID_NEVERY, virtual: bo
     import numpy as np
 
     from nanorheo.core.state import Species, State
+    from nanorheo.force import WCA
     from nanorheo.md.build import solvent_outside
-    from nanorheo.md.potential import PairPotential
-    from nanorheo.srd.colloids import Colloids
+    from nanorheo.nlist import Cell
+    from nanorheo.srd.colloids import COLLOID_TYPE, colloid_state
     from nanorheo.srd.coupled import ColloidSRDIntegrator
 
     box = Box(COLLOID_BOX, COLLOID_BOX, COLLOID_BOX)
@@ -145,10 +146,11 @@ def build_srd_colloid(seed: int = 1, md_steps: int = COLLOID_NEVERY, virtual: bo
     v -= v.mean(axis=0)
     state = State(box, x, v, species=[Species("srd")])
     rho = COLLOID_M / COLLOID_A0**3
-    colloids = Colloids(c, rg.normal(0.0, math.sqrt(1.0 / (rho * math.pi / 6)), (len(c), 3)),
+    colloids = colloid_state(c, rg.normal(0.0, math.sqrt(1.0 / (rho * math.pi / 6)), (len(c), 3)),
                         np.zeros((len(c), 3)), radius, rho * math.pi / 6)
     sim = Simulation(state, seed=seed)
-    wca = PairPotential("wca", rcut=2 ** (1 / 6) * 2 * radius + 1e-9, eps=1.0, sigma_add=0.0)
+    wca = WCA(Cell(buffer=0.3 * radius), default_r_cut=2 ** (1 / 6) * 2 * radius + 1e-9)
+    wca.params[(COLLOID_TYPE, COLLOID_TYPE)] = dict(epsilon=1.0, sigma_add=0.0)
     sim.operations.integrator = ColloidSRDIntegrator(
         SRDIntegrator(dt=COLLOID_LAMBDA, a0=COLLOID_A0), colloids, wca, md_steps=md_steps,
         rule="no-slip", virtual=virtual)
@@ -163,7 +165,7 @@ def health_cost(sim: Simulation, step_wall_s: float, samples: int = 20) -> dict:
     from nanorheo.srd.health import srd_checks
 
     integ = sim.operations.integrator
-    monitor = HealthMonitor(srd_checks(integ.srd, integ.srd.kT, 1, 0, coupled=integ))
+    monitor = HealthMonitor(srd_checks(integ.srd, box, integ.srd.kT, 1, 0, coupled=integ))
     monitor.attach(sim)
     times = []
     for _ in range(samples):

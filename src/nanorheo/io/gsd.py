@@ -59,7 +59,7 @@ class GSDWriter(Operation):
             n = len(col.radius)
             types.append("colloid")
             typeid = np.concatenate([np.full(n, len(types) - 1, np.uint32), typeid])
-            mass = np.concatenate([col.mass, mass])
+            mass = np.concatenate([col.masses, mass])
             diameter = np.concatenate([2.0 * col.radius, diameter])
             pos = np.concatenate([wrapped, pos])
             vel = np.concatenate([col.velocities, vel])

@@ -62,9 +62,9 @@ class LogWriter(Operation):
         col_kT, pushed = 0.0, 0
         if col is not None:
             p = p + col.momentum()
-            kinetic += 0.5 * float((col.mass[:, None] * col.velocities**2).sum()
+            kinetic += 0.5 * float((col.masses[:, None] * col.velocities**2).sum()
                                    + (col.inertia[:, None] * col.angular_velocities**2).sum())
-            col_kT, pushed = col.temperature(), integ.pushed
+            col_kT, pushed = col.translational_temperature(), integ.pushed
         self._writer.writerow([timestep, f"{sim.time:.10g}", f"{st.temperature():.10g}",
                                *(f"{x:.10g}" for x in p), f"{kinetic:.12g}",
                                f"{swapped:.10g}", f"{col_kT:.6g}", pushed,

@@ -9,8 +9,9 @@ import numpy as np
 
 from nanorheo.core.box import Box
 from nanorheo.core.errors import SimulationError, require
-from nanorheo.md import _kernels
-from nanorheo.md.nlist import NeighborList
+from nanorheo.force import _kernels
+from nanorheo.nlist import _kernels as nlist_kernels
+from nanorheo.nlist.cell import Cell
 
 RANDOM_CLOSE_PACKING = 0.64
 
@@ -27,7 +28,7 @@ def count_for_phi(box: Box, radius: float, phi: float) -> int:
 
 def check_no_overlap(positions: np.ndarray, radii: np.ndarray, box: Box) -> None:
     """Raise a one-line error naming the first overlapping pair (centre distance < a_i + a_j)."""
-    nl = NeighborList(2.0 * float(np.max(radii)), skin=0.0)
+    nl = Cell(buffer=0.0, r_cut=2.0 * float(np.max(radii)))
     nl.update(positions, box, force=True)
     L = box.lengths
     for i in range(len(positions)):
@@ -72,16 +73,19 @@ def random_packing(box: Box, radius: float, phi: float | None = None, n: int | N
     rg = np.random.default_rng(seed)
     x = rg.random((n, 3)) * box.lengths
     grow = np.full(n, radius * (1.0 + 1e-6))
-    nl = NeighborList(2.0 * grow[0], skin=0.5 * radius)
+    nl = Cell(buffer=0.5 * radius, r_cut=2.0 * grow[0])
+    overlap = np.zeros((1, 1, 1))
+    cut2 = np.full((1, 1), (2.0 * grow[0]) ** 2)
+    typeid = np.zeros(n, dtype=np.int32)
     force = np.empty_like(x)
     energy = np.empty(n)
-    no_params = np.zeros(1)
+    no_shift = np.zeros((1, 1))
     worst = np.inf
     for _ in range(max_iterations):
         nl.update(x, box)
-        closest = _kernels.pair_forces(x, box.lengths, grow, nl.start, nl.neigh,
-                                       _kernels.KIND_OVERLAP, no_params, 2.0 * grow[0], 0.0,
-                                       force, energy, 0.0, np.empty(n), _kernels.NO_WINDOWS)
+        closest = _kernels.pair_forces(x, box.lengths, typeid, grow, nl.start, nl.neigh,
+                                       _kernels.KIND_OVERLAP, overlap, cut2, no_shift, force,
+                                       energy, 0.0, np.empty(n), _kernels.NO_WINDOWS, False)
         worst = 2.0 * grow[0] * (1.0 - min(closest, 1.0))  # largest overlap [length]
         if worst <= 1e-7 * radius:  # inside the 1e-6 margin: the true spheres do not touch
             break
@@ -107,7 +111,7 @@ def solvent_outside(box: Box, centers: np.ndarray, radii: np.ndarray, density: f
     have = 0
     while have < n_target:
         trial = rg.random((int(1.2 * (n_target - have)) + 16, 3)) * box.lengths
-        outside = trial[~_kernels.inside_spheres(trial, centers, np.asarray(radii, float),
+        outside = trial[~nlist_kernels.inside_spheres(trial, centers, np.asarray(radii, float),
                                                  box.lengths, ncell)]
         kept.append(outside[: n_target - have])
         have += len(kept[-1])

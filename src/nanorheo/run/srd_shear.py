@@ -30,20 +30,21 @@ from nanorheo.analysis.viscosity import (
 )
 from nanorheo.core.box import Box
 from nanorheo.core.errors import ConfigError, SimulationError
+from nanorheo.force import WCAExpand
 from nanorheo.health import HealthMonitor
 from nanorheo.io import checkpoint
 from nanorheo.io.config import Config
 from nanorheo.io.files import append_line, atomic_write_json, remove_stale_temporaries
 from nanorheo.io.paths import output_dir
 from nanorheo.md.build import random_packing, volume_fraction
-from nanorheo.md.potential import PairPotential
+from nanorheo.nlist import Cell
 from nanorheo.simulation import Simulation
 from nanorheo.srd import SRDIntegrator, theory
 from nanorheo.srd.build import fluid_around, random_fluid
-from nanorheo.srd.colloids import Colloids
+from nanorheo.srd.colloids import COLLOID_TYPE, colloid_state
 from nanorheo.srd.coupled import ColloidSRDIntegrator
 from nanorheo.srd.health import srd_checks
-from nanorheo.srd.lees_edwards import LeesEdwards, ProfileThermostat
+from nanorheo.srd.lees_edwards import ProfileThermostat
 from nanorheo.srd.shear import MullerPlathe
 from nanorheo.srd.walls import Walls
 from nanorheo.theory.suspension import einstein_batchelor, krieger_dougherty
@@ -83,7 +84,8 @@ def fingerprint(config: Config) -> str:
 def build(config: Config, threads: int | None = None) -> ShearRun:
     """Build the state, integrator and operations described by ``config``."""
     s, c, col = config.system, config.srd, config.colloids
-    box = Box(*(n * s.a0 for n in s.cells))
+    sheared = config.shear.method == "lees-edwards"
+    box = Box(*(n * s.a0 for n in s.cells), shear_rate=config.shear.shear_rate if sheared else 0.0)
     if col is None:
         state = random_fluid(box, s.density, kT=s.kT, mass=s.mass, a0=s.a0, seed=config.seed,
                              flow=s.flow)
@@ -97,11 +99,10 @@ def build(config: Config, threads: int | None = None) -> ShearRun:
     if sh.method == "couette":
         walls = Walls(-0.5 * sh.wall_velocity, 0.5 * sh.wall_velocity,
                       virtual_density=round(s.density))
-    le = LeesEdwards(sh.shear_rate) if sh.method == "lees-edwards" else None
     cell_thermostat = "none" if c.thermostat == "profile" else c.thermostat
     integ = SRDIntegrator(dt=config.dt, a0=s.a0, rule=c.rule, alpha=c.alpha, shift=c.shift,
                           thermostat=cell_thermostat, kT=s.kT, collision_period=c.collision_period,
-                          sort_every=c.sort_every, walls=walls, lees_edwards=le,
+                          sort_every=c.sort_every, walls=walls,
                           angular_momentum=c.angular_momentum)
     coupled = None
     if col is not None:
@@ -134,7 +135,7 @@ def build(config: Config, threads: int | None = None) -> ShearRun:
                    if sh.method == "muller-plathe" else None)
         pair_stress = PairStressShare(coupled, visc, windows)
         sim.operations.computes.append(pair_stress)
-    checks = srd_checks(integ, s.kT, sh.slabs if sh.method != "none" else 1,
+    checks = srd_checks(integ, box, s.kT, sh.slabs if sh.method != "none" else 1,
                         r.equilibration_steps, thermostat=thermostat,
                         viscosity=visc if sh.method == "lees-edwards" else None, coupled=coupled)
     health = HealthMonitor(checks, r.health_every)
@@ -149,13 +150,15 @@ def _colloid_integrator(config: Config, srd: SRDIntegrator,
     n = len(centers)
     rho = s.density * s.mass / s.a0**3  # solvent mass density
     mass = col.density_ratio * rho * 4.0 / 3.0 * math.pi * col.radius**3
-    colloids = Colloids(centers, np.zeros((n, 3)) + np.asarray(s.flow), np.zeros((n, 3)),
+    colloids = colloid_state(centers, np.zeros((n, 3)) + np.asarray(s.flow), np.zeros((n, 3)),
                         col.radius, mass)
     potential = None
     if col.potential == "wca-expand":
         reach = (2.0 ** (1.0 / 6.0) - 1.0) * col.range  # the surface gap where U reaches 0
-        potential = PairPotential("wca-expand", rcut=2.0 * col.radius + reach,
-                                  eps=col.epsilon * s.kT, sigma=col.range)
+        potential = WCAExpand(Cell(buffer=0.3 * col.radius))
+        potential.params[(COLLOID_TYPE, COLLOID_TYPE)] = dict(epsilon=col.epsilon * s.kT,
+                                                              sigma=col.range)
+        potential.r_cut[(COLLOID_TYPE, COLLOID_TYPE)] = 2.0 * col.radius + reach
     return ColloidSRDIntegrator(srd, colloids, potential, md_steps=col.md_steps, rule=col.rule,
                                 inside=col.inside, virtual=col.virtual,
                                 virtual_density_ratio=col.virtual_density_ratio)
@@ -207,7 +210,7 @@ def results(job: ShearRun, status: str = "complete") -> dict:
         c = job.coupled
         out["final_state"].update({
             "momentum": (sim.state.momentum() + c.colloids.momentum()).tolist(),
-            "colloid_kT": c.colloids.temperature(), "bounces": c.bounces,
+            "colloid_kT": c.colloids.translational_temperature(), "bounces": c.bounces,
             "pushed_out": c.pushed})
     if job.viscosity is not None and len(job.viscosity.flux) >= 2:
         v = job.viscosity

@@ -18,6 +18,7 @@ import numpy as np
 from nanorheo.core import rng
 from nanorheo.core.box import Box
 from nanorheo.core.errors import SimulationError, require
+from nanorheo.core.state import Species, State
 from nanorheo.srd import _colloid_kernels as K
 
 RULES = {"slip": K.RULE_SLIP, "no-slip": K.RULE_NO_SLIP, "bounce-back": K.RULE_BOUNCE_BACK}
@@ -30,47 +31,26 @@ def stokes_coefficient(rule: str) -> float:
     return 4.0 if rule == "slip" else 6.0
 
 
-@dataclass
-class Colloids:
-    """Spheres: positions c (unwrapped) [length], velocities, angular velocities, radii, masses.
+#: the type name of the colloids of an SRD suspension
+COLLOID_TYPE = "colloid"
 
-    The moment of inertia is that of a uniform solid sphere, I = (2/5) M a^2.
-    """
 
-    positions: np.ndarray
-    velocities: np.ndarray
-    angular_velocities: np.ndarray
-    radius: np.ndarray
-    mass: np.ndarray
-
-    def __post_init__(self) -> None:
-        n = len(self.positions)
-        for name in ("positions", "velocities", "angular_velocities"):
-            arr = np.ascontiguousarray(getattr(self, name), dtype=np.float64)
-            require(arr.shape == (n, 3), f"colloids.{name}.shape", arr.shape, f"must be ({n}, 3)")
-            setattr(self, name, arr)
-        self.radius = np.broadcast_to(np.asarray(self.radius, float), (n,)).copy()
-        self.mass = np.broadcast_to(np.asarray(self.mass, float), (n,)).copy()
-        require(bool((self.radius > 0).all()), "colloids.radius", self.radius.min(),
-                "must be > 0")
-        require(bool((self.mass > 0).all()), "colloids.mass", self.mass.min(), "must be > 0")
-
-    @property
-    def inertia(self) -> np.ndarray:
-        return 0.4 * self.mass * self.radius**2
-
-    def momentum(self) -> np.ndarray:
-        return (self.mass[:, None] * self.velocities).sum(axis=0)
-
-    def temperature(self) -> float:
-        """Kinetic temperature of the translational motion, sum M V^2 / (3 n) [energy]."""
-        n = len(self.radius)
-        return float((self.mass[:, None] * self.velocities**2).sum() / (3 * n)) if n else 0.0
-
-    def angular_momentum(self) -> np.ndarray:
-        """sum c x M V + I omega about the origin (unwrapped positions)."""
-        orbital = np.cross(self.positions, self.mass[:, None] * self.velocities).sum(axis=0)
-        return orbital + (self.inertia[:, None] * self.angular_velocities).sum(axis=0)
+def colloid_state(positions, velocities, angular_velocities, radius: float, mass: float,
+                  box: Box | None = None) -> State:
+    """Colloids for the SRD coupling: spheres of one ``radius`` [length] and ``mass``, with
+    continuous (unwrapped) positions [length], velocities and angular velocities (n, 3). The
+    box may be left out: the coupling sets the solvent's."""
+    n = len(positions)
+    require(np.ndim(radius) == 0 and float(radius) > 0, "colloids.radius", radius,
+            "must be one number > 0")
+    require(np.ndim(mass) == 0 and float(mass) > 0, "colloids.mass", mass, "must be one number > 0")
+    for name, arr in (("positions", positions), ("velocities", velocities),
+                      ("angular_velocities", angular_velocities)):
+        require(np.shape(arr) == (n, 3), f"colloids.{name}.shape", np.shape(arr),
+                f"must be ({n}, 3)")
+    return State(box, positions, velocities,
+                 species=[Species(COLLOID_TYPE, mass=float(mass), radius=float(radius))],
+                 angular_velocities=angular_velocities, wrapped=False)
 
 
 _EVERYBODY = np.arange(0, dtype=np.int64)
@@ -103,10 +83,10 @@ class BounceWork:
         return self.t_last, self.hit_col, self.hit_t, self.near
 
 
-def bounce_back(state, colloids: Colloids, c0: np.ndarray, dt: float, rule: str,
+def bounce_back(state, colloids: State, c0: np.ndarray, dt: float, rule: str,
                 kT: float, seed: int, timestep: int, rounds: int = 8,
                 inside: str = "push-out", work: BounceWork | None = None,
-                delta: float = 0.0, le_u: float = 0.0) -> BounceStats:
+                ) -> BounceStats:
     """Bounce the SRD particles of ``state`` (just streamed by dt) off the colloids, which moved
     from ``c0`` to their current positions during the step (a straight path at the mean
     velocity); the colloids take the impulses in time order (see
@@ -114,17 +94,19 @@ def bounce_back(state, colloids: Colloids, c0: np.ndarray, dt: float, rule: str,
     is handled in the next round. Particles still inside after that (nearly touching colloids)
     are pushed out radially and counted; ``inside`` = ``"push-out"`` (silently), ``"warn"`` or
     ``"error"`` (SimulationError naming the step). ``work``: reusable work arrays.
-    Lees–Edwards box: ``delta`` [length] and ``le_u`` = U [length/time], the offset and the
-    speed of the image above at the end of the step (0, 0: a plain periodic box).
+    In a Lees–Edwards box the state's box holds the offset and the speed of the image above at
+    the end of the step.
     """
     require(rule in RULES, "colloids.rule", rule, f"must be one of {list(RULES)}")
     require(inside in ("push-out", "warn", "error"), "colloids.inside", inside,
             "must be 'push-out', 'warn' or 'error'")
     box: Box = state.box
     L = box.lengths
+    delta, le_u = box.shear_offset, (box.shear_velocity if box.sheared else 0.0)
+    radius, col_mass, inertia = colloids.radius, colloids.masses, colloids.inertia
     # a grid of cells half a radius wide: each particle checks only the colloids reaching into
     # its own cell (usually none)
-    ncell = np.maximum(1, np.floor(L / (0.5 * colloids.radius.min()))).astype(np.int64)
+    ncell = np.maximum(1, np.floor(L / (0.5 * radius.min()))).astype(np.int64)
     inv_h = ncell / L
     c_end = np.ascontiguousarray(colloids.positions, dtype=np.float64).copy()
     v_mean = np.ascontiguousarray((c_end - np.asarray(c0)) / dt)
@@ -134,9 +116,9 @@ def bounce_back(state, colloids: Colloids, c0: np.ndarray, dt: float, rule: str,
     mass = state.species[0].mass
     key = rng.key(seed, timestep, rng.STREAM_COLLOID)
     # one colloid map for the whole step, valid while colloids move less than the margin
-    margin = 0.1 * float(colloids.radius.min())
+    margin = 0.1 * float(radius.min())
     mapped_at = c_end.copy()
-    cstart, corder = K.colloid_map(c_end, colloids.radius, L, ncell, margin, delta)
+    cstart, corder = K.colloid_map(c_end, radius, L, ncell, margin, delta)
     virial = np.zeros(len(c_end))
     everybody = _everybody(state.N)
     candidates = everybody  # first round: everybody
@@ -145,12 +127,12 @@ def bounce_back(state, colloids: Colloids, c0: np.ndarray, dt: float, rule: str,
     for rnd in range(rounds):
         if np.abs(c_end - mapped_at).max(initial=0.0) > margin:
             mapped_at = c_end.copy()
-            cstart, corder = K.colloid_map(c_end, colloids.radius, L, ncell, margin, delta)
+            cstart, corder = K.colloid_map(c_end, radius, L, ncell, margin, delta)
             near = everybody  # moved too far for the shell found in the first round
         k = len(candidates)
         hit_col, hit_t, near_k = hit_col_all[:k], hit_t_all[:k], near_all[:k]
         K.find_hits(state.positions, state.velocities, t_last, dt, L, c_end, vc, t_col,
-                    colloids.radius, cstart, corder, inv_h, ncell, candidates, hit_col, hit_t,
+                    radius, cstart, corder, inv_h, ncell, candidates, hit_col, hit_t,
                     margin, near_k, delta, le_u)
         if rnd == 0:
             near = np.flatnonzero(near_k)
@@ -159,8 +141,8 @@ def bounce_back(state, colloids: Colloids, c0: np.ndarray, dt: float, rule: str,
             break
         bounces += int(K.process_hits(
             state.positions, state.velocities, state.images, t_last, dt, L, mass, c_end, vc,
-            colloids.angular_velocities, t_col, colloids.radius, colloids.mass,
-            colloids.inertia, ev_start, ev, RULES[rule], np.sqrt(kT / mass), key, rnd, delta,
+            colloids.angular_velocities, t_col, radius, col_mass,
+            inertia, ev_start, ev, RULES[rule], np.sqrt(kT / mass), key, rnd, delta,
             le_u, virial))
         # after the first round, the colloids' own moves (the impulses) may have engulfed a
         # particle of the shell: scan the shell once more; later, only a particle that just
@@ -170,10 +152,10 @@ def bounce_back(state, colloids: Colloids, c0: np.ndarray, dt: float, rule: str,
     colloids.velocities += vc - v_mean
     colloids.positions = c_end
     if np.abs(c_end - mapped_at).max(initial=0.0) > margin:
-        cstart, corder = K.colloid_map(c_end, colloids.radius, L, ncell, margin, delta)
+        cstart, corder = K.colloid_map(c_end, radius, L, ncell, margin, delta)
         near = everybody
     pushed = int(K.push_out(state.positions, state.velocities, state.images, c_end,
-                            colloids.radius, L, cstart, corder, inv_h, ncell, near, delta, le_u))
+                            radius, L, cstart, corder, inv_h, ncell, near, delta, le_u))
     if pushed:
         if inside == "error":
             raise SimulationError(f"step {timestep}: {pushed} SRD particles left inside "

@@ -12,7 +12,7 @@ periodic image terms (tests/test_angular_momentum.py). Collision cells cut by co
 virtual particles moving with the colloid (``virtual=True``: cell sums for the standard rule,
 point particles inside the colloid for SRD+a), whose impulse goes to the colloid.
 
-Lees–Edwards boxes (``srd.lees_edwards``): everything that meets through the sheared z
+Lees–Edwards boxes (a box with ``shear_rate``): everything that meets through the sheared z
 boundary meets the other's image, displaced by delta(t) along x and moving U = gamma_dot Lz
 faster — pair forces, bounces, the colloid map and the virtual particles of cut cells; a
 colloid leaving through z = Lz (0) re-enters at z - Lz (+ Lz), x - delta (+ delta), with
@@ -30,9 +30,11 @@ import numpy as np
 
 from nanorheo.core import rng
 from nanorheo.core.errors import SimulationError, require
+from nanorheo.core.state import State
+from nanorheo.force.pair import Pair
+from nanorheo.md import methods
 from nanorheo.md.build import check_no_overlap
-from nanorheo.md.nlist import NeighborList
-from nanorheo.md.potential import PairPotential
+from nanorheo.md.integrator import Integrator as MDIntegrator
 from nanorheo.operation import Integrator
 from nanorheo.srd._colloid_kernels import (
     VIRTUAL_CELL_BITS,
@@ -43,9 +45,8 @@ from nanorheo.srd._colloid_kernels import (
     virtual_particles,
 )
 from nanorheo.srd._kernels import virtual_impulse
-from nanorheo.srd.colloids import RULES, BounceWork, Colloids, bounce_back
+from nanorheo.srd.colloids import RULES, BounceWork, bounce_back
 from nanorheo.srd.integrator import SRDIntegrator
-from nanorheo.srd.lees_edwards import wrap_sheared
 
 #: the default virtual-particle density / M for colloids (docs/colloids.md, "Surface
 #: coupling"), and the largest accepted
@@ -61,9 +62,12 @@ class ColloidSRDIntegrator(Integrator):
     Parameters
     ----------
     srd : the solvent integrator; its dt is the SRD step (collision every step).
-    colloids : the spheres (unwrapped positions).
-    potential : colloid–colloid pair potential, or None for non-interacting colloids.
-    md_steps : velocity-Verlet sub-steps of the colloids per SRD step.
+    colloids : the spheres, a State of continuous positions
+        (:func:`nanorheo.srd.colloids.colloid_state`).
+    potential : colloid–colloid pair force (:mod:`nanorheo.force`, with its neighbour list),
+        or None for non-interacting colloids.
+    md_steps : velocity-Verlet sub-steps of the colloids per SRD step (an
+        :class:`nanorheo.md.Integrator` with :class:`~nanorheo.md.methods.NVE`).
     rule : ``"no-slip"`` (stochastic), ``"bounce-back"`` (deterministic no-slip) or ``"slip"``.
     inside : what to do with SRD particles left inside a colloid: ``"push-out"``, ``"warn"``,
         ``"error"``.
@@ -79,8 +83,8 @@ class ColloidSRDIntegrator(Integrator):
 
     name = "integrator"
 
-    def __init__(self, srd: SRDIntegrator, colloids: Colloids,
-                 potential: PairPotential | None = None, md_steps: int = MD_STEPS,
+    def __init__(self, srd: SRDIntegrator, colloids: State,
+                 potential: Pair | None = None, md_steps: int = MD_STEPS,
                  rule: str = "no-slip", inside: str = "push-out", virtual: bool = True,
                  virtual_density_ratio: float = VIRTUAL_DENSITY_RATIO):
         require(srd.collision_period == 1, "srd.collision_period", srd.collision_period,
@@ -103,7 +107,7 @@ class ColloidSRDIntegrator(Integrator):
         self.virtual = bool(virtual)
         #: colloids whose velocity an updater imposes (PulledColloid): infinitely heavy in the
         #: implicit exchange
-        self.held = np.zeros(len(colloids.radius), dtype=bool)
+        self.held = np.zeros(colloids.N, dtype=bool)
         #: no-slip rules: the virtual particles move with the colloid's midpoint velocity of
         #: their exchange (:meth:`midpoint_exchange`); False: with its velocity before it
         #: (explicit: the colloid runs hot, docs/colloids.md)
@@ -111,34 +115,50 @@ class ColloidSRDIntegrator(Integrator):
         self.dt = srd.dt
         self.bounces = 0
         self.pushed = 0
-        #: the smallest colloid centre distance / (a_i + a_j) of any force computation so far
-        #: (< 1: overlapping cores)
-        self.closest = math.inf
         #: Lees–Edwards: sum over SRD steps of the bounces' and the pair forces' share of
         #: Pi_xz V dt [mass length^2/time], and the number of steps summed
         self.coupling_stress_sum = 0.0
         self.coupling_steps = 0
-        #: z windows (W, 3) of (lo, hi, weight) for the pair stress (:meth:`PairPotential.compute
-        #: <nanorheo.md.potential.PairPotential.compute>`; None: the whole box); a Müller-Plathe
-        #: run sets its two branches (:func:`nanorheo.analysis.viscosity.branch_windows`)
-        self.stress_windows: np.ndarray | None = None
+        #: the colloids' MD: velocity Verlet of md_steps sub-steps per SRD step
+        self.md = MDIntegrator(self.dt / self.md_steps, methods=[methods.NVE()],
+                               forces=[] if potential is None else [potential],
+                               stop_overlap=None)
         #: sum over SRD steps of the pair forces' virial (windowed) times dt [mass length^2/time
         #: per the windows' weight], and the number of steps summed
         self.pair_stress_sum = 0.0
         self.pair_stress_steps = 0
         #: Lees–Edwards: net passes of each colloid upwards through z = Lz (each took U from
         #: its v_x; x and y stay unwrapped)
-        self.z_crossings = np.zeros(len(colloids.radius), dtype=np.int64)
+        self.z_crossings = np.zeros(colloids.N, dtype=np.int64)
         self._box = None  # set by attach
-        self._delta = 0.0
-        self.nlist = NeighborList(potential.rcut, 0.3 * float(colloids.radius.max())) \
-            if potential is not None else None
+
+    @property
+    def stress_windows(self) -> np.ndarray | None:
+        """z windows (W, 3) of (lo, hi, weight) for the pair stress (None: the whole box); a
+        Müller-Plathe run sets its two branches (:func:`nanorheo.analysis.viscosity.
+        branch_windows`)."""
+        return self.md.stress_windows
+
+    @stress_windows.setter
+    def stress_windows(self, windows: np.ndarray | None) -> None:
+        self.md.stress_windows = windows
+
+    @property
+    def nlist(self):
+        """The colloids' neighbour list (None without a potential)."""
+        return self.md.nlist
+
+    @property
+    def closest(self) -> float:
+        """The smallest colloid centre distance / (a_i + a_j) of any force computation so far
+        (< 1: overlapping cores)."""
+        return self.md.closest
 
     def attach(self, sim) -> None:
         self.srd.attach(sim)
         box = sim.state.box
         col = self.colloids
-        require(self.stress_windows is None or self.srd.lees_edwards is None,
+        require(self.stress_windows is None or not box.sheared,
                 "stress_windows", "set", "must be None in a Lees–Edwards box (its pair stress "
                 "is the whole box's)")
         if self.rule == "slip" and not self.srd.angular_momentum:
@@ -176,40 +196,23 @@ class ColloidSRDIntegrator(Integrator):
         if self.virtual:
             self.srd.virtual_source = self
         self._kT = self.srd.kT
-        self._forces = np.zeros_like(col.positions)
-        self._energy = np.zeros(len(col.radius))
-        self._virial = np.zeros(len(col.radius))
-        self._compute_forces(self._offset(sim.timestep * self.dt))
-
-    def _offset(self, time: float) -> float:
-        """The Lees–Edwards offset delta [length] at ``time`` (0 without Lees–Edwards)."""
-        le = self.srd.lees_edwards
-        return 0.0 if le is None else le.offset(time, self._box.Lx, self._box.Lz)
+        col.box = box
+        box.set_time(sim.timestep * self.dt)
+        self.md.bind(col, sim.timestep)
 
     @property
     def _le_u(self) -> float:
         """U = gamma_dot Lz [length/time] of a Lees–Edwards box (0 without)."""
-        le = self.srd.lees_edwards
-        return 0.0 if le is None else le.velocity(self._box.Lz)
-
-    def _compute_forces(self, delta: float = 0.0) -> None:
-        self._delta = delta  # the Lees–Edwards offset of the current forces
-        if self.potential is None or self._box is None:
-            return
-        wrapped = wrap_sheared(self.colloids.positions, self._box.lengths, delta)
-        closest = self.potential.compute(wrapped, self.colloids.radius, self._box, self.nlist,
-                                         self._forces, self._energy, delta, self._virial,
-                                         self.stress_windows)
-        self.closest = min(self.closest, closest)
+        return self._box.shear_velocity if self._box.sheared else 0.0
 
     @property
     def forces(self) -> np.ndarray:
         """Pair forces on the colloids (n, 3) [force]."""
-        return self._forces
+        return self.md.forces
 
     @property
     def potential_energy(self) -> float:
-        return float(self._energy.sum())
+        return self.md.potential_energy
 
     def virtual_sums(self, timestep: int, shift: np.ndarray, grid):
         """Virtual particles of the cells cut by colloids at the start of the step (the SRD
@@ -217,8 +220,8 @@ class ColloidSRDIntegrator(Integrator):
         col, L = self.colloids, self._box.lengths
         a0 = self.srd.a0
         max_cells = (math.ceil(2 * float(col.radius.max()) / a0) + 1) ** 3  # bounding box
-        delta = self._offset(timestep * self.dt)
-        c = wrap_sheared(self._c0, L, delta)
+        delta = self._box.offset_at(timestep * self.dt)
+        c = self._box.wrapped(self._c0, delta)
         cells, sums, lever, frame = virtual_cells(
             c, self._v0, self._w0, col.radius, a0, np.asarray(shift, float),
             np.array(grid.layers, dtype=np.int64), self._virtual_density,
@@ -292,7 +295,7 @@ class ColloidSRDIntegrator(Integrator):
             normal = n * np.einsum("kd,kd->k", n, dp)[:, None]  # 0 where not ok
             refund = np.where(ok[:, None], dp - normal, 0.0)
             dp = normal
-        take_virtual_impulse(col.velocities, col.angular_velocities, col.mass, col.inertia,
+        take_virtual_impulse(col.velocities, col.angular_velocities, col.masses, col.inertia,
                              self._v_owner, self._v_lever, dp)
         return refund
 
@@ -305,7 +308,7 @@ class ColloidSRDIntegrator(Integrator):
         if len(cells) == 0:
             return
         col = self.colloids
-        midpoint_virtual(data, counts, cells, sums, dp, self._v_first, self._v_lever, col.mass,
+        midpoint_virtual(data, counts, cells, sums, dp, self._v_first, self._v_lever, col.masses,
                          col.inertia, self.held, srd_mass)
         virtual_impulse(data, cells, sums, dp)
 
@@ -316,37 +319,35 @@ class ColloidSRDIntegrator(Integrator):
         self._w0 = col.angular_velocities.copy()
         self._srd_mass = sim.state.species[0].mass
         h = self.dt / self.md_steps
-        inv_m = 1.0 / col.mass[:, None]
         t0 = timestep * self.dt
-        sheared = self.srd.lees_edwards is not None
+        box = self._box
+        sheared = box.sheared
         pair_virial = 0.0
         # the collision at the start of the step (the colloids take their virtual particles'
         # impulses now and move with them through the step), then the MD sub-steps, then the
         # solvent streams and bounces off the colloids' paths
         self.srd.collide(sim, timestep)
+        md = self.md
+        md.select(col)  # the masses may have changed (a pulled colloid is held)
         for k in range(self.md_steps):
-            col.velocities += 0.5 * h * self._forces * inv_m
-            col.positions += h * col.velocities
-            self._compute_forces(self._offset(t0 + (k + 1) * h))
-            col.velocities += 0.5 * h * self._forces * inv_m
-            pair_virial += h * float(self._virial.sum())
+            md.step(col, t0 + (k + 1) * h, timestep)
+            pair_virial += h * md.virial_xz
         self.pair_stress_sum += pair_virial
         self.pair_stress_steps += 1
         self._check_step(col.positions - c0, timestep)
         self.srd.stream(sim, timestep)
-        delta_end, le_u = self._offset(t0 + self.dt), self._le_u
+        delta_end = box.set_time(t0 + self.dt)
         stats = bounce_back(sim.state, col, c0, self.dt, self.rule, self._kT, self._seed,
-                            timestep, inside=self.inside, work=self._bounce_work,
-                            delta=delta_end, le_u=le_u)
+                            timestep, inside=self.inside, work=self._bounce_work)
         self.bounces += stats.bounces
         self.pushed += stats.pushed
         if sheared:
-            self._remap_colloids(delta_end, le_u)
+            self._remap_colloids(delta_end, self._le_u)
             self.coupling_stress_sum += stats.virial_xz + pair_virial
             self.coupling_steps += 1
         if stats.bounces or stats.pushed or sheared:
             self.srd.positions_changed(stats.moved)
-            self._compute_forces(delta_end)  # the bounce moved the colloids a little
+            md.compute_forces(col, timestep)  # the bounce moved the colloids a little
 
     def _check_step(self, moved: np.ndarray, timestep: int) -> None:
         """Stop before the solvent meets a colloid that moved more than its radius (or to
@@ -379,7 +380,7 @@ class ColloidSRDIntegrator(Integrator):
         col, lz = self.colloids, self._box.Lz
         v = col.velocities
         mid = col.positions[:, 2] - 0.5 * dt * v[:, 2]
-        return float((col.mass * (v[:, 0] - shear_rate * (mid - 0.5 * lz))) @ v[:, 2])
+        return float((col.masses * (v[:, 0] - shear_rate * (mid - 0.5 * lz))) @ v[:, 2])
 
     def state_dict(self) -> dict:
         c = self.colloids
@@ -387,7 +388,7 @@ class ColloidSRDIntegrator(Integrator):
                 "positions": c.positions.copy(), "velocities": c.velocities.copy(),
                 "angular_velocities": c.angular_velocities.copy(), "bounces": self.bounces,
                 "pushed": self.pushed, "coupling_stress_sum": self.coupling_stress_sum,
-                "coupling_steps": self.coupling_steps, "delta": self._delta,
+                "coupling_steps": self.coupling_steps, "delta": self._box.shear_offset,
                 "pair_stress_sum": self.pair_stress_sum,
                 "pair_stress_steps": self.pair_stress_steps,
                 "z_crossings": self.z_crossings.copy(), "closest": self.closest}
@@ -406,5 +407,6 @@ class ColloidSRDIntegrator(Integrator):
         self.z_crossings = np.array(state.get("z_crossings", np.zeros_like(self.z_crossings)),
                                     dtype=np.int64)
         self.srd.positions_changed()
-        self._compute_forces(float(state.get("delta", 0.0)))
-        self.closest = float(state.get("closest", self.closest))
+        self._box.shear_offset = float(state.get("delta", 0.0))
+        self.md.compute_forces(c)
+        self.md.closest = float(state.get("closest", self.md.closest))

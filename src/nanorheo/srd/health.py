@@ -16,6 +16,7 @@ import numpy as np
 
 from nanorheo.analysis._kernels import particle_summary
 from nanorheo.health import SIGMAS, Check, Conserved, Drift, Finite, Gauge, MeanNear, Reading
+from nanorheo.srd.colloids import COLLOID_TYPE
 
 #: relative deviation of a mean temperature from its target: warn, stop
 TEMPERATURE_WARN, TEMPERATURE_STOP = 0.02, 0.5
@@ -76,13 +77,13 @@ class SolventSummary:
         z = col.positions[:, 2] - lz * np.floor(col.positions[:, 2] / lz)
         k = np.clip((z * self.slabs / lz).astype(np.int64), 0, self.slabs - 1)
         rel = col.velocities - self.flow_sum[k] / self.flow_samples
-        return float((col.mass[:, None] * rel**2).sum() / (3 * len(col.mass)))
+        return float((col.masses[:, None] * rel**2).sum() / (3 * col.N))
 
     def colloid_rotational_kT(self, sim) -> float:
         """sum I |omega|^2 / (3 n) [energy] (the flow's vorticity is left in: it is small)."""
         col = self.coupled.colloids
         return float((col.inertia[:, None] * col.angular_velocities**2).sum()
-                     / (3 * len(col.mass)))
+                     / (3 * col.N))
 
     def state_dict(self) -> dict:
         return {"flow_sum": self.flow_sum.copy(), "flow_samples": self.flow_samples,
@@ -168,9 +169,9 @@ def _nan(x):
     return math.nan if x is None else float(x)
 
 
-def srd_checks(integrator, kT: float, slabs: int, start: int,
+def srd_checks(integrator, box, kT: float, slabs: int, start: int,
                thermostat=None, viscosity=None, coupled=None) -> list[Check]:
-    """The checks of an SRD run: ``integrator`` the solvent's, ``kT`` the target, ``slabs``
+    """The checks of an SRD run: ``integrator`` the solvent's in ``box``, ``kT`` the target, ``slabs``
     the peculiar-temperature slabs, ``start`` the last equilibration step; ``thermostat``
     (a :class:`~nanorheo.srd.lees_edwards.ProfileThermostat`) and ``viscosity`` (the
     Lees–Edwards estimator) add the energy budget; ``coupled`` (the colloid integrator) adds
@@ -210,7 +211,7 @@ def srd_checks(integrator, kT: float, slabs: int, start: int,
         Gauge("lost-particles", "SRD particles outside the box, share of all", lost, 0.0,
               LOST_STOP_SHARE),
     ]
-    if integrator.lees_edwards is None and integrator.walls is None:
+    if not box.sheared and integrator.walls is None:
         def momentum(sim):
             p = summary.update(sim).momentum
             return p + coupled.colloids.momentum() if coupled is not None else p
@@ -258,7 +259,8 @@ def colloid_checks(coupled, temps: SolventSummary, kT: float, start: int) -> lis
                 return 0.0, "no pair in range"
             a = float(coupled.colloids.radius.max())
             r = coupled.closest * 2.0 * a
-            u = coupled.potential.energy(r, a, a)[0] - coupled.potential.energy(2 * a, a, a)[0]
+            pot, pair = coupled.potential, (COLLOID_TYPE, COLLOID_TYPE)
+            u = pot.energy(r, a, a, pair)[0] - pot.energy(2 * a, a, a, pair)[0]
             return max(u / kT, 0.0), (f"closest centre distance {r:.6g} "
                                       f"({coupled.closest:.4g} x 2a)")
 

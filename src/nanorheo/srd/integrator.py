@@ -12,7 +12,6 @@ from nanorheo.core.cells import CellGrid
 from nanorheo.core.errors import require
 from nanorheo.operation import Integrator
 from nanorheo.srd import _angular_kernels, _kernels
-from nanorheo.srd.lees_edwards import LeesEdwards
 from nanorheo.srd.walls import Walls
 
 COLLISION_RULES = {"random-axis": _kernels.RULE_RANDOM_AXIS, "lammps": _kernels.RULE_LAMMPS}
@@ -45,7 +44,8 @@ class SRDIntegrator(Integrator):
     thermostat : ``"none"``, ``"mbs"`` (Maxwell–Boltzmann cell scaling), ``"rescale"``.
     kT : thermostat temperature [energy].
     walls : no-slip walls at z = 0 and z = Lz (Couette flow).
-    lees_edwards : sheared periodic boundaries along z (:mod:`nanorheo.srd.lees_edwards`).
+    Lees–Edwards boundaries (:mod:`nanorheo.srd.lees_edwards`) come from the box: a State whose
+    ``box.shear_rate`` is non-zero is sheared (``sheared`` after attaching).
     stress_every : with Lees–Edwards, add the collisional momentum flux of every
         ``stress_every``-th collision to ``stress_sum`` (0: never). Every collision (1, the
         default) costs little and cut the error of a suspension's viscosity 3.8 x against
@@ -60,7 +60,7 @@ class SRDIntegrator(Integrator):
     def __init__(self, dt: float, a0: float = 1.0, rule: str = "random-axis",
                  alpha: float = 90.0, shift: bool = True, thermostat: str = "none",
                  kT: float = 1.0, collision_period: int = 1, sort_every: int = 20,
-                 walls: Walls | None = None, lees_edwards: LeesEdwards | None = None,
+                 walls: Walls | None = None,
                  stress_every: int = 1, angular_momentum: bool = False):
         require(dt > 0 and math.isfinite(dt), "srd.dt", dt, "must be > 0")
         require(a0 > 0, "srd.a0", a0, "must be > 0")
@@ -82,14 +82,14 @@ class SRDIntegrator(Integrator):
         require(walls is None or self.collision_period == 1, "srd.collision_period",
                 collision_period, "must be 1 with walls")
         self.walls = walls
-        require(lees_edwards is None or (walls is None and self.collision_period == 1),
-                "shear.method", "lees-edwards", "needs no walls and srd.collision_period = 1")
         require(int(stress_every) >= 0, "srd.stress_every", stress_every, "must be >= 0")
-        self.lees_edwards, self.stress_every = lees_edwards, int(stress_every)
+        self.stress_every = int(stress_every)
         self.angular_momentum = bool(angular_momentum)
         if self.angular_momentum:
-            require(walls is None and lees_edwards is None, "srd.angular_momentum", True,
+            require(walls is None, "srd.angular_momentum", True,
                     "needs a periodic box (no walls, no Lees–Edwards shear)")
+        #: Lees–Edwards boundaries (the box's shear rate is non-zero), set by attach
+        self.sheared = False
         #: sum of the collisional momentum flux Pi_xz [m/(a0 tau^2)] over ``stress_samples``
         #: sampled collisions (Lees–Edwards)
         self.stress_sum = 0.0
@@ -137,6 +137,13 @@ class SRDIntegrator(Integrator):
                 "the SRD integrator needs a single species of equal masses")
         self._mass = state.species[0].mass
         self._L = state.box.lengths.copy()
+        self._box = state.box
+        self.sheared = state.box.sheared
+        if self.sheared:
+            require(self.walls is None and self.collision_period == 1, "shear.method",
+                    "lees-edwards", "needs no walls and srd.collision_period = 1")
+            require(not self.angular_momentum, "srd.angular_momentum", True,
+                    "needs a periodic box (no walls, no Lees–Edwards shear)")
         self._seed = sim.seed
         self._binned_for = -1  # the step whose collision cells self._cell holds
         self._binned_positions = None  # ... for this positions array
@@ -178,7 +185,7 @@ class SRDIntegrator(Integrator):
             self._records = np.empty((ncells, _angular_kernels.RECORD_COLS))
         if self.walls is not None and self._bounce_dp.shape[0] != n:
             self._bounce_dp = np.zeros(n)
-        if self.lees_edwards is not None and (self._le is None or self._le.shape[0] != n):
+        if self.sheared and (self._le is None or self._le.shape[0] != n):
             self._le = np.zeros(n, dtype=np.int8)
             self._binned_for = -1
 
@@ -188,17 +195,15 @@ class SRDIntegrator(Integrator):
 
     def _le_frame(self, timestep: int) -> tuple[float, float]:
         """(U, delta) of the Lees–Edwards images at the start of ``timestep`` ((0, 0) without)."""
-        le = self.lees_edwards
-        if le is None:
+        if not self.sheared:
             return 0.0, 0.0
-        lx, lz = self._L[0], self._L[2]
-        return le.velocity(lz), le.offset(timestep * self.dt, lx, lz)
+        return self._box.shear_velocity, self._box.offset_at(timestep * self.dt)
 
     def _bin(self, st, timestep: int) -> None:
         """Cells (and Lees–Edwards image flags) of ``timestep``'s collision, afresh."""
         ox, oy, oz = self._offsets(timestep)
         inv_a0, tab = 1.0 / self.a0, self.grid.tables
-        if self.lees_edwards is None:
+        if not self.sheared:
             core_kernels.bin_cells(st.positions, inv_a0, ox, oy, oz, tab, self._cell)
         else:
             _kernels.le_bin_cells(st.positions, inv_a0, ox, oy, oz, tab, self._L[0],
@@ -222,6 +227,8 @@ class SRDIntegrator(Integrator):
         if self.collides(timestep):
             self.collide(sim, timestep)
         self.stream(sim, timestep)
+        if self.sheared:
+            self._box.set_time((timestep + 1) * self.dt)
 
     def collide(self, sim, timestep: int) -> None:
         """The collision half of step ``timestep`` (which must collide): the cell records, the
@@ -235,7 +242,7 @@ class SRDIntegrator(Integrator):
             self._bin(st, timestep)
         if self.sort_every and self.collisions % self.sort_every == 0:
             self.sort_by_cell(st)  # by this collision's cells (counted in collisions: restarts)
-            if self.lees_edwards is not None:  # the image flags follow the particles
+            if self.sheared:  # the image flags follow the particles
                 self._bin(st, timestep)
         self._collided = timestep
         if self.angular_momentum:
@@ -270,7 +277,7 @@ class SRDIntegrator(Integrator):
                     vsrc.midpoint_exchange(self._data, self._counts, v_cells, v_sums, dp,
                                            self._mass)
                 vsrc.take_impulse(self._mass * dp)
-        if self.lees_edwards is not None and self.stress_every and \
+        if self.sheared and self.stress_every and \
                 self.collisions % self.stress_every == 0:
             flux = _kernels.collisional_stress(st.positions, st.velocities, self._cell,
                                                self._data, self._le, le_u, self._L[2],
@@ -413,7 +420,7 @@ class SRDIntegrator(Integrator):
         """Tell the integrator that particle positions were moved outside its kernels (e.g.
         bounced off colloids): the particles ``moved`` (indices; None: any) get their cells
         for the next collision again, or all are binned afresh at the next collision."""
-        cells_valid = self._binned_for >= 0 and self.lees_edwards is None
+        cells_valid = self._binned_for >= 0 and not self.sheared
         if moved is None or not cells_valid or self._binned_positions is None:
             self._binned_for = -1
             return
@@ -424,7 +431,7 @@ class SRDIntegrator(Integrator):
     def state_dict(self) -> dict:
         # everything else (cells, sums) is recomputed from the particle arrays
         out = {"collisions": self.collisions}
-        if self.lees_edwards is not None:
+        if self.sheared:
             out.update(stress_sum=self.stress_sum, stress_samples=self.stress_samples)
         if self.walls is not None:
             out.update(wall_dp=self._wall_dp.copy(), bounce_dp=self._bounce_dp.copy())
@@ -432,7 +439,7 @@ class SRDIntegrator(Integrator):
 
     def load_state_dict(self, state: dict) -> None:
         self.collisions = int(state["collisions"])
-        if self.lees_edwards is not None and "stress_sum" in state:
+        if self.sheared and "stress_sum" in state:
             self.stress_sum = float(state["stress_sum"])
             self.stress_samples = int(state["stress_samples"])
         if self.walls is not None and "wall_dp" in state:

@@ -1,8 +1,8 @@
 """Lees–Edwards sheared periodic boundaries for the SRD fluid (flow x, gradient z).
 
-The periodic image above the box (z + Lz) slides along x at U = gamma_dot Lz: at time t it is
-displaced by delta(t) = U t mod Lx and moves U faster (Lees & Edwards, J. Phys. C 5, 1921
-(1972)). A particle leaving through z = Lz re-enters at z = 0 displaced by -delta with v_x - U;
+The box holds the shear (:class:`nanorheo.core.box.Box` ``shear_rate``): the periodic image
+above it (z + Lz) slides along x at U = gamma_dot Lz, at time t displaced by delta(t) = U t mod
+Lx (Lees & Edwards, J. Phys. C 5, 1921 (1972)). A particle leaving through z = Lz re-enters at z = 0 displaced by -delta with v_x - U;
 collision cells straddling that boundary take the particles from the other side as images
 (x +- delta, v_x +- U), so the collisions are done in the sheared frame (Kikuchi, Pooley, Ryder
 & Yeomans, J. Chem. Phys. 119, 6388 (2003)). The cell thermostats act on velocities relative to
@@ -17,45 +17,9 @@ eta gamma_dot^2 per volume is removed by :class:`ProfileThermostat` (``srd.therm
 
 from __future__ import annotations
 
-import math
-from dataclasses import dataclass
-
-import numpy as np
-
 from nanorheo.core.errors import require
 from nanorheo.operation import Operation
 from nanorheo.srd._kernels import SUM_CHUNKS, profile_rescale
-
-
-@dataclass(frozen=True)
-class LeesEdwards:
-    """Imposed shear rate [1/time] of a Lees–Edwards box."""
-
-    shear_rate: float
-
-    def __post_init__(self) -> None:
-        require(math.isfinite(self.shear_rate) and self.shear_rate != 0.0, "shear.rate",
-                self.shear_rate, "must be a finite, non-zero shear rate")
-
-    def velocity(self, lz: float) -> float:
-        """U = gamma_dot Lz [length/time]: the speed of the image above relative to the box."""
-        return self.shear_rate * lz
-
-    def offset(self, time: float, lx: float, lz: float) -> float:
-        """delta(t) = U t mod Lx [length], in [0, Lx)."""
-        d = math.fmod(self.velocity(lz) * time, lx)
-        return d + lx if d < 0.0 else (0.0 if d >= lx else d)
-
-
-def wrap_sheared(positions: np.ndarray, L: np.ndarray, delta: float) -> np.ndarray:
-    """Positions (N, 3) wrapped into the box of a Lees–Edwards box with offset ``delta``
-    [length]: f passes through the z boundary move them by -f delta along x (a copy)."""
-    x = np.array(positions, dtype=np.float64)
-    f = np.floor(x[:, 2] / L[2])
-    x[:, 2] -= f * L[2]
-    x[:, 0] -= f * delta
-    x[:, :2] -= L[:2] * np.floor(x[:, :2] / L[:2])
-    return x
 
 
 class ProfileThermostat(Operation):

@@ -21,6 +21,7 @@ from __future__ import annotations
 import numpy as np
 
 from nanorheo.core.errors import require
+from nanorheo.core.state import Species
 from nanorheo.operation import Operation
 
 #: the held colloid's mass is multiplied by this at attach (module docstring)
@@ -56,12 +57,15 @@ class PulledColloid(Operation):
 
     def attach(self, sim) -> None:
         col = sim.operations.integrator.colloids
-        require(sim.operations.integrator.srd.lees_edwards is None, "pull", self.index,
+        require(not sim.state.box.sheared, "pull", self.index,
                 "needs a periodic box without Lees–Edwards shear")
-        require(0 <= self.index < len(col.radius), "pull.index", self.index,
-                f"must be in 0..{len(col.radius) - 1}")
+        require(0 <= self.index < col.N, "pull.index", self.index,
+                f"must be in 0..{col.N - 1}")
         col.velocities[self.index] = self.velocity
-        col.mass[self.index] *= HELD_MASS_FACTOR
+        free = col.species[col.typeid[self.index]]
+        if not free.name.endswith("-held"):  # a restart re-attaches: hold once
+            col.retype(self.index, Species(f"{free.name}-held", free.mass * HELD_MASS_FACTOR,
+                                           free.radius))
         sim.operations.integrator.held[self.index] = True
         if not hasattr(self, "_last"):  # a checkpoint may have restored it
             self._last = col.positions[self.index].copy()
@@ -70,7 +74,7 @@ class PulledColloid(Operation):
         col = sim.operations.integrator.colloids
         st = sim.state
         j = self.index
-        gained = col.mass[j] * (col.velocities[j] - self.velocity)
+        gained = col.masses[j] * (col.velocities[j] - self.velocity)
         col.velocities[j] = self.velocity
         # the solvent gets it back, spread evenly: a uniform body force
         st.velocities += gained / (st.N * st.species[0].mass)

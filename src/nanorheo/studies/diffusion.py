@@ -12,7 +12,7 @@ from nanorheo.core.box import Box
 from nanorheo.simulation import Simulation
 from nanorheo.srd import SRDIntegrator, theory
 from nanorheo.srd.build import fluid_around
-from nanorheo.srd.colloids import Colloids, stokes_coefficient
+from nanorheo.srd.colloids import colloid_state, stokes_coefficient
 from nanorheo.srd.coupled import VIRTUAL_DENSITY_RATIO, ColloidSRDIntegrator
 
 #: the cell thermostat of SRD+a runs (SRD+a does not keep energy): Maxwell–Boltzmann scaling,
@@ -45,7 +45,7 @@ def colloids_in_fluid(box: Box, centers: np.ndarray, rule: str, radius: float, l
     k = len(centers)
     state = fluid_around(box, centers, np.full(k, radius), density, seed=seed)
     mass = density * 4.0 / 3.0 * math.pi * radius**3
-    col = Colloids(centers, np.zeros((k, 3)), np.zeros((k, 3)), radius, mass)
+    col = colloid_state(centers, np.zeros((k, 3)), np.zeros((k, 3)), radius, mass)
     sim = Simulation(state, seed=seed, threads=threads)
     srd = SRDIntegrator(dt=lam, angular_momentum=angular_momentum,
                         thermostat=SRDA_THERMOSTAT if angular_momentum else "none")

@@ -35,7 +35,7 @@ def _totals(job) -> tuple[np.ndarray, np.ndarray, float, float]:
     p = st.masses[:, None] * st.velocities
     P = p.sum(0) + col.momentum()
     L = np.cross(r, p).sum(0) + col.angular_momentum()
-    scale_p = float(np.abs(p).sum() + np.abs(col.mass[:, None] * col.velocities).sum())
+    scale_p = float(np.abs(p).sum() + np.abs(col.masses[:, None] * col.velocities).sum())
     scale_l = float(np.linalg.norm(np.cross(r, p), axis=1).sum())
     return P, L, scale_p, scale_l
 
@@ -70,7 +70,7 @@ def slip_energy(steps: int = 300) -> Check:
     st, col = job.sim.state, job.coupled.colloids
 
     def energy():
-        return st.kinetic_energy() + 0.5 * float((col.mass[:, None] * col.velocities**2).sum()
+        return st.kinetic_energy() + 0.5 * float((col.masses[:, None] * col.velocities**2).sum()
                                                  + (col.inertia[:, None]
                                                     * col.angular_velocities**2).sum())
 

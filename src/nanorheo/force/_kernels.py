@@ -1,0 +1,119 @@
+"""numba kernels of pair forces: one pair form per call, parameters and cutoffs per type pair.
+
+The force loop runs over particles of a full neighbour list (:mod:`nanorheo.nlist`), so it is
+race-free and each particle's sum runs in a fixed order: forces are bit-identical for any thread
+count.
+"""
+
+import math
+
+import numpy as np
+from numba import njit, prange
+
+from nanorheo.core._kernels import sheared_image
+from nanorheo.force import formulas
+
+KIND_WCA = 0
+KIND_LJ = 1
+KIND_COLLOID = 2
+KIND_YUKAWA = 3
+KIND_DLVO = 4
+KIND_OVERLAP = 5
+KIND_WCA_EXPAND = 6
+
+
+@njit(cache=True, inline="always")
+def pair_energy(kind, r, ai, aj, p):
+    """(U, dU/dr) of one pair at distance r, radii ai, aj, parameters p (see ``KIND_*``)."""
+    if kind == KIND_WCA:  # p = (eps, sigma_add): sigma = ai + aj + sigma_add (contact)
+        return formulas.wca(r, p[0], ai + aj + p[1])
+    if kind == KIND_LJ:  # p = (eps, sigma)
+        return formulas.lj(r, p[0], p[1])
+    if kind == KIND_WCA_EXPAND:  # p = (eps, sigma): WCA of the surface gap (lj/expand)
+        return formulas.wca_expand(r, p[0], p[1], ai + aj - p[1])
+    if kind == KIND_COLLOID:  # p = (A, sigma)
+        return formulas.colloid_colloid(r, p[0], p[1], ai, aj)
+    if kind == KIND_YUKAWA:  # p = (A, kappa)
+        return formulas.yukawa_colloid(r, p[0], p[1], ai, aj)
+    if kind == KIND_OVERLAP:  # soft overlap energy (ai + aj - r)^2 / 2 (packing), no p
+        ov = ai + aj - r
+        return (0.5 * ov * ov, -ov) if ov > 0.0 else (0.0, 0.0)
+    # KIND_DLVO: screened Coulomb + integrated LJ (Hamaker + core), p = (A_y, kappa, A_H, sigma)
+    u1, d1 = formulas.yukawa_colloid(r, p[0], p[1], ai, aj)
+    u2, d2 = formulas.colloid_colloid(r, p[2], p[3], ai, aj)
+    return u1 + u2, d1 + d2
+
+
+#: the empty windows (W = 0) of :func:`pair_forces`: the plain virial
+NO_WINDOWS = np.zeros((0, 3))
+
+
+@njit(cache=True, inline="always")
+def window_length(z, dz, windows, lz):
+    """sign(dz) times the weighted length of the segment from z - dz to z that lies in the
+    periodic z windows (W, 3) = (lo, hi, weight), 0 <= lo < hi <= Lz, ``z`` in [0, Lz),
+    |dz| < Lz / 2. With one window (0, Lz, 1) it is dz: the windowed pair virial
+    sum F_x window_length is the Irving–Kirkwood pair flux through the windows' planes
+    (Irving & Kirkwood, J. Chem. Phys. 18, 817 (1950))."""
+    a = min(z - dz, z)
+    b = max(z - dz, z)
+    total = 0.0
+    for w in range(windows.shape[0]):
+        inside = 0.0
+        for k in (-1.0, 0.0, 1.0):
+            inside += max(0.0, min(b, windows[w, 1] + k * lz) - max(a, windows[w, 0] + k * lz))
+        total += windows[w, 2] * inside
+    return total if dz >= 0.0 else -total
+
+
+@njit(parallel=True, cache=True)
+def pair_forces(x, L, typeid, radius, start, neigh, kind, params, rc2, shift, forces, energy,
+                delta, virial, windows, accumulate):
+    """Forces (N, 3) and per-particle energies (N,) (half of each pair energy, shifted by
+    ``shift[ti, tj]`` so U(r_cut) = 0) from a full neighbour list; pairs at r^2 >= ``rc2[ti, tj]``
+    are skipped. ``params`` (T, T, P): the form's parameters per type pair. Returns the smallest
+    r / (a_i + a_j) (below 1: overlapping cores). ``delta``: the Lees–Edwards offset (0: plain
+    periodic box); ``virial[i]`` = half of sum_j z_ij F_x,ij [energy], so sum(virial) = sum over
+    pairs z_ij F_x,ij (the pair part of Pi_xz V). ``windows`` (W, 3): if W > 0, z_ij is replaced
+    by :func:`window_length` of the pair's segment (``x`` wrapped into the box along z).
+    ``accumulate``: add to forces, energy and virial instead of overwriting them."""
+    n = x.shape[0]
+    closest = np.full(n, np.inf)
+    for i in prange(n):
+        fx = 0.0
+        fy = 0.0
+        fz = 0.0
+        e = 0.0
+        w = 0.0
+        ti = typeid[i]
+        for q in range(start[i], start[i + 1]):
+            j = neigh[q]
+            tj = typeid[j]
+            dx, dy, dz, _ = sheared_image(x[i, 0] - x[j, 0], x[i, 1] - x[j, 1],
+                                          x[i, 2] - x[j, 2], L, delta)
+            r2 = dx * dx + dy * dy + dz * dz
+            if r2 >= rc2[ti, tj]:
+                continue
+            r = math.sqrt(r2)
+            closest[i] = min(closest[i], r / (radius[i] + radius[j]))
+            u, du = pair_energy(kind, r, radius[i], radius[j], params[ti, tj])
+            fx -= du * dx / r
+            fy -= du * dy / r
+            fz -= du * dz / r
+            lever = dz if windows.shape[0] == 0 else window_length(x[i, 2], dz, windows,
+                                                                   L[2])
+            w -= 0.5 * du * dx * lever / r
+            e += 0.5 * (u - shift[ti, tj])
+        if accumulate:
+            forces[i, 0] += fx
+            forces[i, 1] += fy
+            forces[i, 2] += fz
+            energy[i] += e
+            virial[i] += w
+        else:
+            forces[i, 0] = fx
+            forces[i, 1] = fy
+            forces[i, 2] = fz
+            energy[i] = e
+            virial[i] = w
+    return closest.min() if n else np.inf

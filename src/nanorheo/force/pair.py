@@ -1,0 +1,196 @@
+"""Pair forces as objects, in the manner of hoomd-blue: parameters and cutoffs per type pair.
+
+::
+
+    cell = nlist.Cell(buffer=0.3)
+    wca = force.WCAExpand(cell)
+    wca.params[("colloid", "colloid")] = dict(epsilon=2.5, sigma=0.5)
+    wca.r_cut[("colloid", "colloid")] = 4.06
+
+Each class is one form of :mod:`nanorheo.force.formulas` (energy U(r) and dU/dr at centre
+distance r, the radii a_i, a_j of the two types); ``mode = "shift"`` shifts U so that
+U(r_cut) = 0 (the force is not shifted). The WCA forms end where their repulsion does and are
+never shifted; their ``r_cut`` may be larger than that range (then it only sizes the list).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from nanorheo.core.errors import require
+from nanorheo.force import _kernels
+
+MODES = ("shift", "none")
+
+
+class TypePairDict(dict):
+    """A dict keyed by unordered pairs of type names: ``d[("A", "B")]`` is ``d[("B", "A")]``."""
+
+    def __init__(self, label: str):
+        super().__init__()
+        self.label = label
+        self.version = 0  # bumped on every change, so owners can cache their tables
+
+    @staticmethod
+    def key(pair) -> tuple[str, str]:
+        require(isinstance(pair, tuple) and len(pair) == 2 and
+                all(isinstance(t, str) for t in pair), "type pair", pair,
+                "must be a tuple of two type names")
+        return tuple(sorted(pair))
+
+    def __setitem__(self, pair, value) -> None:
+        self.version += 1
+        super().__setitem__(self.key(pair), value)
+
+    def __getitem__(self, pair):
+        return super().__getitem__(self.key(pair))
+
+    def __contains__(self, pair) -> bool:
+        return super().__contains__(self.key(pair))
+
+    def get(self, pair, default=None):
+        return super().get(self.key(pair), default)
+
+
+class Pair:
+    """Base of the pair forces: the form's ``kind`` and parameter names, per-type-pair ``params``
+    and ``r_cut`` [length] (``default_r_cut`` for pairs not given), the neighbour list ``nlist``.
+    ``closest``: the smallest r / (a_i + a_j) of the last computation (< 1: cores overlap)."""
+
+    kind: int
+    names: tuple[str, ...]
+    #: the form ends at :meth:`range` by itself (WCA): never shifted
+    finite_range = False
+
+    def __init__(self, nlist, default_r_cut: float | None = None, mode: str = "shift"):
+        require(mode in MODES, f"{self.label}.mode", mode, f"must be one of {list(MODES)}")
+        require(default_r_cut is None or default_r_cut > 0, f"{self.label}.default_r_cut",
+                default_r_cut, "must be > 0")
+        self.nlist, self.mode = nlist, mode
+        self.default_r_cut = None if default_r_cut is None else float(default_r_cut)
+        self.params = TypePairDict(f"{self.label}.params")
+        self.r_cut = TypePairDict(f"{self.label}.r_cut")
+        self.closest = np.inf
+        self._tables = None
+        self._tables_key = None
+
+    @property
+    def label(self) -> str:
+        return type(self).__name__.lower()
+
+    def range(self, p: np.ndarray, ai: float, aj: float) -> float:
+        """Centre distance where a finite-range form reaches zero [length]."""
+        raise NotImplementedError
+
+    def energy(self, r: float, ai: float, aj: float, pair) -> tuple[float, float]:
+        """(U, dU/dr) of one pair at distance ``r``, radii ``ai``, ``aj``, unshifted; ``pair``:
+        a type pair of :attr:`params` or a dict of parameters."""
+        p = self._vector(pair if isinstance(pair, dict) else self.params[pair], pair)
+        return _kernels.pair_energy(self.kind, float(r), float(ai), float(aj), p)
+
+    def _vector(self, params: dict, where) -> np.ndarray:
+        require(isinstance(params, dict) and sorted(params) == sorted(self.names),
+                f"{self.label}.params[{where}]",
+                sorted(params) if isinstance(params, dict) else params,
+                f"needs exactly the parameters {list(self.names)}")
+        return np.array([float(params[n]) for n in self.names])
+
+    def _cut(self, pair) -> float:
+        rc = self.r_cut.get(pair, self.default_r_cut)
+        require(rc is not None and rc > 0, f"{self.label}.r_cut[{pair}]", rc,
+                "must be given (> 0) for every type pair with parameters")
+        return float(rc)
+
+    def tables(self, species) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(params (T, T, P), squared cutoffs (T, T), energy shifts (T, T)) for the types of
+        ``species``; a pair without parameters does not interact (cutoff 0)."""
+        key = (tuple(species), self.params.version, self.r_cut.version, self.default_r_cut)
+        if self._tables_key == key:
+            return self._tables
+        t = len(species)
+        params = np.zeros((t, t, len(self.names)))
+        rc2 = np.zeros((t, t))
+        shift = np.zeros((t, t))
+        for i, si in enumerate(species):
+            for j, sj in enumerate(species):
+                pair = (si.name, sj.name)
+                if pair not in self.params:
+                    continue
+                p = self._vector(self.params[pair], pair)
+                rc = self._cut(pair)
+                self.nlist.require(rc)
+                params[i, j] = p
+                if self.finite_range:
+                    reach = self.range(p, si.radius, sj.radius)
+                    require(reach <= rc * (1 + 1e-12), f"{self.label}.r_cut[{pair}]", rc,
+                            f"must be >= the range {reach:.6g} of radii {si.radius:g}, "
+                            f"{sj.radius:g}")
+                    rc = reach
+                elif self.mode == "shift":
+                    shift[i, j] = _kernels.pair_energy(self.kind, rc, si.radius, sj.radius, p)[0]
+                rc2[i, j] = rc * rc
+        self._tables, self._tables_key = (params, rc2, shift), key
+        return self._tables
+
+    def compute(self, x: np.ndarray, typeid: np.ndarray, radius: np.ndarray, species, box,
+                forces: np.ndarray, energy: np.ndarray, virial: np.ndarray,
+                windows: np.ndarray | None = None, accumulate: bool = False) -> float:
+        """Fill (or with ``accumulate`` add to) forces (N, 3), per-particle energies (N,) and
+        the per-particle halves of sum_j z_ij F_x,ij (N,) [energy] for wrapped positions ``x``
+        in ``box`` (its Lees–Edwards offset included); ``windows`` (W, 3) of (lo, hi, weight)
+        along z: the pair flux through those windows instead of the virial
+        (:func:`nanorheo.force._kernels.window_length`). Returns min r / (a_i + a_j)."""
+        params, rc2, shift = self.tables(species)
+        self.nlist.update(x, box)
+        self.closest = _kernels.pair_forces(
+            x, box.lengths, typeid, radius, self.nlist.start, self.nlist.neigh, self.kind,
+            params, rc2, shift, forces, energy, float(box.shear_offset), virial,
+            _kernels.NO_WINDOWS if windows is None else windows, accumulate)
+        return self.closest
+
+
+class LJ(Pair):
+    """Lennard-Jones 12-6, 4 epsilon [(sigma/r)^12 - (sigma/r)^6] (LAMMPS ``lj/cut``)."""
+
+    kind, names = _kernels.KIND_LJ, ("epsilon", "sigma")
+
+
+class WCA(Pair):
+    """Weeks–Chandler–Andersen repulsion of contact distance a_i + a_j + sigma_add: LJ of
+    sigma = a_i + a_j + sigma_add cut at 2^(1/6) sigma and shifted up by epsilon."""
+
+    kind, names, finite_range = _kernels.KIND_WCA, ("epsilon", "sigma_add"), True
+
+    def range(self, p, ai, aj):
+        return 2.0 ** (1.0 / 6.0) * (ai + aj + p[1])
+
+
+class WCAExpand(Pair):
+    """WCA of the surface gap r - (a_i + a_j - sigma) (LAMMPS ``lj/expand`` cut at its
+    minimum): U(a_i + a_j) = epsilon, zero beyond a gap of (2^(1/6) - 1) sigma."""
+
+    kind, names, finite_range = _kernels.KIND_WCA_EXPAND, ("epsilon", "sigma"), True
+
+    def range(self, p, ai, aj):
+        return ai + aj + (2.0 ** (1.0 / 6.0) - 1.0) * p[1]
+
+
+class Colloid(Pair):
+    """Integrated LJ spheres (Everaers & Ejtehadi; LAMMPS ``pair_style colloid``, the
+    colloid–colloid branch): Hamaker constant A [energy], LJ sigma of the material."""
+
+    kind, names = _kernels.KIND_COLLOID, ("A", "sigma")
+
+
+class YukawaColloid(Pair):
+    """Screened Coulomb repulsion (A/kappa) exp(-kappa (r - a_i - a_j)) (LAMMPS
+    ``yukawa/colloid``)."""
+
+    kind, names = _kernels.KIND_YUKAWA, ("A", "kappa")
+
+
+class DLVO(Pair):
+    """The report's DLVO pair: :class:`YukawaColloid` (A_yukawa, kappa) plus :class:`Colloid`
+    (A_hamaker, sigma)."""
+
+    kind, names = _kernels.KIND_DLVO, ("A_yukawa", "kappa", "A_hamaker", "sigma")
