@@ -2,14 +2,13 @@
 
 import numpy as np
 import pytest
+from inputs import compute_one_type, one_type_pair
 
-from nanorheo import Box, Simulation
+from nanorheo import Box, Simulation, force
 from nanorheo.analysis import _kernels
 from nanorheo.analysis.blocks import block_mean, blocked_jackknife_ratio, jackknife_ratio
 from nanorheo.analysis.viscosity import branch_gradients, branch_windows
 from nanorheo.core.errors import ConfigError
-from nanorheo.md.nlist import NeighborList
-from nanorheo.md.potential import PairPotential
 from nanorheo.srd import SRDIntegrator
 from nanorheo.srd.build import random_fluid
 from nanorheo.srd.shear import MullerPlathe
@@ -43,15 +42,10 @@ def test_branch_windows_weigh_a_pair_by_its_branch():
     box = Box(10.0, 10.0, 24.0)
     windows = branch_windows(12, 1, box.lengths)
     np.testing.assert_allclose(windows[:, :2], [[4.0, 10.0], [16.0, 22.0]])
-    pot = PairPotential("wca", rcut=1.2, eps=1.0, sigma_add=0.0)
-    radius = np.full(2, 0.5)
-
     def virial(z_low, windowed):
         x = np.array([[5.0, 5.0, z_low], [5.6, 5.0, z_low + 0.6]])
-        f, e, w = np.zeros_like(x), np.zeros(2), np.zeros(2)
-        pot.compute(x, radius, box, NeighborList(1.2, 0.1), f, e, virial=w,
-                    windows=windows if windowed else None)
-        return w.sum()
+        pot = one_type_pair(force.WCA, 1.2, 0.1, epsilon=1.0, sigma_add=0.0)
+        return compute_one_type(pot, x, 0.5, box, windows if windowed else None)[2].sum()
 
     plain = virial(6.0, False)
     assert plain > 0  # a repelling pair along (1, 0, 1): z_ij F_x,ij > 0

@@ -178,7 +178,7 @@ def _suspension(angular, seed=1, virtual=False):
     """Two free colloids (radius 2, far apart, no potential) in a 12^3 SRD+a fluid."""
     from nanorheo import Species, State
     from nanorheo.md.build import solvent_outside
-    from nanorheo.srd.colloids import Colloids
+    from nanorheo.srd.colloids import colloid_state
     from nanorheo.srd.coupled import ColloidSRDIntegrator
 
     box = Box(12.0, 12.0, 12.0)
@@ -188,7 +188,7 @@ def _suspension(angular, seed=1, virtual=False):
     rg = np.random.default_rng(seed)
     v = rg.normal(0, 1, (len(x), 3))
     st = State(box, x, v, species=[Species("srd")])
-    col = Colloids(c, rg.normal(0, 0.05, (2, 3)), rg.normal(0, 0.05, (2, 3)), R,
+    col = colloid_state(c, rg.normal(0, 0.05, (2, 3)), rg.normal(0, 0.05, (2, 3)), R,
                    5.0 * 4.0 / 3.0 * np.pi * R**3)
     sim = Simulation(st, seed=seed)
     sim.operations.integrator = ColloidSRDIntegrator(

@@ -11,7 +11,7 @@ from numba import njit
 from nanorheo import Box, Species, State
 from nanorheo.core import rng
 from nanorheo.srd import _colloid_kernels as K
-from nanorheo.srd.colloids import BounceWork, Colloids, bounce_back
+from nanorheo.srd.colloids import BounceWork, bounce_back, colloid_state
 
 
 def _one(x0, v, c, vc=(0, 0, 0), omega=(0, 0, 0), a=1.0, dt=1.5, rule="slip", M=10.0):
@@ -19,7 +19,7 @@ def _one(x0, v, c, vc=(0, 0, 0), omega=(0, 0, 0), a=1.0, dt=1.5, rule="slip", M=
     box = Box(20, 20, 20)
     x0, v = np.array([x0], float), np.array([v], float)
     st = State(box, x0 + v * dt, v, species=[Species("srd", mass=1.0)])
-    col = Colloids(np.array([c], float) + np.array([vc], float) * dt, np.array([vc], float),
+    col = colloid_state(np.array([c], float) + np.array([vc], float) * dt, np.array([vc], float),
                    np.array([omega], float), a, M)
     stats = bounce_back(st, col, np.array([c], float), dt, rule, kT=1.0, seed=1, timestep=0)
     assert stats.pushed == 0
@@ -138,7 +138,7 @@ def test_exchange_conserves_momentum_and_angular_momentum(rule, colloid_mass):
     v = rg.normal(0, 1, (len(x0), 3))
     dt = 0.5
     st = State(box, x0.copy(), v, species=[Species("srd", mass=1.0)])
-    col = Colloids(c0.copy(), vc.copy(), omega.copy(), 1.5, colloid_mass)
+    col = colloid_state(c0.copy(), vc.copy(), omega.copy(), 1.5, colloid_mass)
     xu0 = st.unwrapped_positions()
     p0 = st.momentum() + col.momentum()
     l0 = np.cross(xu0, v).sum(axis=0) + col.angular_momentum()
@@ -182,7 +182,7 @@ def test_bounce_back_is_thread_count_independent():
         x0 = x0[(np.sqrt((d**2).sum(-1)) > 2.2).all(axis=1)]
         v = rg.normal(0, 1, (len(x0), 3))
         st = State(box, x0 + 0.5 * v, v, species=[Species("srd")])
-        col = Colloids(c0 + 0.05, np.full((2, 3), 0.1), np.zeros((2, 3)), 2.0, 70.0)
+        col = colloid_state(c0 + 0.05, np.full((2, 3), 0.1), np.zeros((2, 3)), 2.0, 70.0)
         bounce_back(st, col, c0, 0.5, "no-slip", kT=1.0, seed=2, timestep=4)
         results.append((st.positions.copy(), st.velocities.copy(), col.positions.copy(),
                         col.velocities.copy(), col.angular_velocities.copy()))
@@ -220,7 +220,7 @@ def test_reused_bounce_work_gives_the_same_bounces():
         x0 = x0[(np.sqrt((d**2).sum(-1)) > 2.1).all(axis=1)]
         v = rg.normal(0, 1, (len(x0), 3))
         st = State(box, x0 + 0.4 * v, v, species=[Species("srd")])
-        col = Colloids(c0 + 0.02, np.full((2, 3), 0.05), np.zeros((2, 3)), 2.0, 70.0)
+        col = colloid_state(c0 + 0.02, np.full((2, 3), 0.05), np.zeros((2, 3)), 2.0, 70.0)
         stats = bounce_back(st, col, c0, 0.4, "no-slip", kT=1.0, seed=n, timestep=1, work=work)
         return stats.bounces, st.positions, st.velocities, col.velocities
 

@@ -4,14 +4,14 @@ import warnings
 
 import numpy as np
 import pytest
+from inputs import one_type_pair
 
-from nanorheo import Box, Simulation, Species, State
+from nanorheo import Box, Simulation, Species, State, force
 from nanorheo.core.errors import ConfigError
 from nanorheo.io import checkpoint
 from nanorheo.md.build import random_packing, solvent_outside
-from nanorheo.md.potential import PairPotential
 from nanorheo.srd import SRDIntegrator
-from nanorheo.srd.colloids import Colloids
+from nanorheo.srd.colloids import colloid_state
 from nanorheo.srd.coupled import ColloidSRDIntegrator
 
 
@@ -25,10 +25,11 @@ def _system(n_colloids=4, R=2.0, L=12, seed=1, rule="no-slip", virtual=True, pot
     v -= v.mean(0)
     st = State(box, x, v, species=[Species("srd")])
     mass = 5.0 * 4.0 / 3.0 * np.pi * R**3  # density matched to the solvent
-    col = Colloids(c, rg.normal(0, 0.05, (len(c), 3)), rg.normal(0, 0.05, (len(c), 3)), R, mass)
+    col = colloid_state(c, rg.normal(0, 0.05, (len(c), 3)), rg.normal(0, 0.05, (len(c), 3)), R,
+                        mass)
     sim = Simulation(st, seed=seed)
-    pot = PairPotential("wca", rcut=2 ** (1 / 6) * 2 * R + 0.01, eps=1.0, sigma_add=0.0) \
-        if potential else None
+    pot = one_type_pair(force.WCA, 2 ** (1 / 6) * 2 * R + 0.01, 0.3 * R, epsilon=1.0,
+                        sigma_add=0.0) if potential else None
     sim.operations.integrator = ColloidSRDIntegrator(SRDIntegrator(dt=0.1, **srd_options), col, pot,
                                                      md_steps=5, rule=rule, virtual=virtual,
                                                      virtual_density_ratio=virtual_density_ratio)
@@ -67,7 +68,7 @@ def test_slip_colloids_take_no_torque_from_bounces_or_virtual_particles():
 
 
 def test_slip_virtual_particles_need_the_standard_collision():
-    col = Colloids(np.array([[6.0, 6.0, 6.0]]), np.zeros((1, 3)), np.zeros((1, 3)), 2.0, 100.0)
+    col = colloid_state(np.array([[6.0, 6.0, 6.0]]), np.zeros((1, 3)), np.zeros((1, 3)), 2.0, 100.0)
     srd = SRDIntegrator(dt=0.1, angular_momentum=True)
     with pytest.raises(ConfigError, match="colloids.virtual = True: must be false for slip"):
         ColloidSRDIntegrator(srd, col, None, rule="slip", virtual=True)
@@ -82,7 +83,7 @@ def _warnings_of_one_colloid(lam, rule="slip", thermostat="mbs"):
     box = Box(8.0, 8.0, 8.0)
     c = np.array([[4.0, 4.0, 4.0]])
     sim = Simulation(fluid_around(box, c, np.array([2.0]), 5.0, seed=1), seed=1)
-    col = Colloids(c, np.zeros((1, 3)), np.zeros((1, 3)), 2.0, 167.0)
+    col = colloid_state(c, np.zeros((1, 3)), np.zeros((1, 3)), 2.0, 167.0)
     srd = SRDIntegrator(dt=lam, angular_momentum=True, thermostat=thermostat)
     sim.operations.integrator = ColloidSRDIntegrator(srd, col, None, rule=rule, virtual=False)
     with warnings.catch_warnings(record=True) as caught:
@@ -119,7 +120,7 @@ def test_slip_conserves_kinetic_energy():
 
     def energy():
         return st.kinetic_energy() + 0.5 * float(
-            (col.mass[:, None] * col.velocities**2).sum()
+            (col.masses[:, None] * col.velocities**2).sum()
             + (col.inertia[:, None] * col.angular_velocities**2).sum())
 
     e0 = energy()
@@ -187,13 +188,13 @@ def test_virtual_particles_fill_the_colloids_at_the_chosen_density():
 def test_input_rules():
     box = Box(8, 8, 8)
     st = State(box, np.random.default_rng(0).random((2000, 3)) * 8, np.zeros((2000, 3)))
-    col = Colloids(np.array([[2.0, 2.0, 2.0], [2.5, 2.0, 2.0]]), np.zeros((2, 3)),
+    col = colloid_state(np.array([[2.0, 2.0, 2.0], [2.5, 2.0, 2.0]]), np.zeros((2, 3)),
                    np.zeros((2, 3)), 1.0, 10.0)
     sim = Simulation(st, seed=1)
     sim.operations.integrator = ColloidSRDIntegrator(SRDIntegrator(dt=0.1), col)
     with pytest.raises(ConfigError, match="overlap"):
         sim.run(1, progress=False)
-    small = Colloids(np.array([[4.0, 4.0, 4.0]]), np.zeros((1, 3)), np.zeros((1, 3)), 0.4, 1.0)
+    small = colloid_state(np.array([[4.0, 4.0, 4.0]]), np.zeros((1, 3)), np.zeros((1, 3)), 0.4, 1.0)
     sim = Simulation(st, seed=1)
     sim.operations.integrator = ColloidSRDIntegrator(SRDIntegrator(dt=0.1), small)
     with pytest.warns(UserWarning, match="colloid radius 0.4 < a0 = 1"):
@@ -256,7 +257,7 @@ def test_virtual_particles_move_with_the_colloids_midpoint_velocity(held):
     half = np.linalg.lstsq(rows, shift, rcond=None)[0]
     assert np.abs(rows @ half - shift).max() < 1e-12
     gain = np.concatenate([-m * dp.sum(0), -m * np.cross(lever, dp).sum(0)])
-    w = np.concatenate([np.full(3, 0.0 if held else 1.0 / col.mass[0]),
+    w = np.concatenate([np.full(3, 0.0 if held else 1.0 / col.masses[0]),
                         np.full(3, 1.0 / col.inertia[0])])
     assert np.allclose(half, 0.5 * w * gain, rtol=1e-9, atol=1e-14)
     assert np.abs(half[3:]).max() > 1e-6 and (held or np.abs(half[:3]).max() > 1e-6)
@@ -272,7 +273,7 @@ def test_colloids_share_the_fluid_temperature_with_the_implicit_exchange():
     trans, rot, fluid = [], [], []
     for _ in range(1000):
         sim.run(20, progress=False)
-        trans.append((col.mass[:, None] * col.velocities**2).mean())
+        trans.append((col.masses[:, None] * col.velocities**2).mean())
         rot.append((col.inertia[:, None] * col.angular_velocities**2).mean())
         fluid.append((sim.state.velocities**2).mean())
     kt_fluid = np.mean(fluid)
@@ -288,7 +289,7 @@ def _slip_srda_colloid_kT(thermostat, steps=20_000):
     trans = []
     for _ in range(steps // 20):
         sim.run(20, progress=False)
-        trans.append((col.mass[:, None] * col.velocities**2).mean())
+        trans.append((col.masses[:, None] * col.velocities**2).mean())
     return float(np.mean(trans))
 
 

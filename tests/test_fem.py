@@ -25,7 +25,7 @@ from nanorheo.fem.spaces import ngsolve
 from nanorheo.fem.stokes import solve_stokes
 from nanorheo.srd.colloids import stokes_coefficient
 from nanorheo.studies import drag_array, poiseuille
-from nanorheo.studies.drag import periodic_array_factor, periodic_drag
+from nanorheo.theory.periodic import periodic_array_factor, periodic_drag
 from nanorheo.validate import fem as validate_fem
 
 
@@ -117,7 +117,7 @@ def test_reference_formulas():
 
 @pytest.mark.parametrize("rule", ["no-slip", "slip"])
 def test_pulled_colloid_reference_is_the_fem_drag_of_the_same_periodic_array(rule):
-    """The SRD pulled colloid's reference (studies.drag.periodic_drag: the hydrodynamic force
+    """The SRD pulled colloid's reference (theory.periodic.periodic_drag: the hydrodynamic force
     at a speed relative to the interstitial fluid, R/L = 1/8 as in the pulled runs) against
     the finite-element flow through the same simple cubic array. P2 with a fine sphere surface:
     0.27 % (no-slip) and 0.23 % (slip) above the formulas (P3 on a finer mesh: +0.003 % and
@@ -130,10 +130,11 @@ def test_pulled_colloid_reference_is_the_fem_drag_of_the_same_periodic_array(rul
     force = flow.forces()[0].force
     assert force[0] == pytest.approx(domain.fluid_volume, rel=1e-3)  # the momentum balance
     interstitial = flow.mean_velocity()[0] * domain.cell_volume / domain.fluid_volume
-    assert force[0] / periodic_drag(rule, 1.0, x, 1.0, interstitial) == pytest.approx(1, abs=6e-3)
+    slip = rule == "slip"
+    assert force[0] / periodic_drag(1.0, x, 1.0, interstitial, slip) == pytest.approx(1, abs=6e-3)
     k_zh = flow.drag_per_sphere()[0] / (stokes_coefficient(rule) * math.pi * x
                                         * flow.mean_velocity()[0])
-    assert k_zh == pytest.approx(periodic_array_factor(rule, x), rel=6e-3)
+    assert k_zh == pytest.approx(periodic_array_factor(x, slip=rule == "slip"), rel=6e-3)
     if rule == "slip":  # impermeable, but the fluid slides along the surface
         ng = ngsolve()
         s = domain.spheres[0]

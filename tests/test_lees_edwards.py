@@ -14,17 +14,18 @@ from nanorheo.core.cells import CellGrid
 from nanorheo.io import config as cfg
 from nanorheo.run import srd_shear
 from nanorheo.srd import _kernels as K
-from nanorheo.srd.lees_edwards import LeesEdwards
 from nanorheo.validate.srd import restart_identical, threads_identical
 
 
 def test_offset_wraps_into_the_box():
-    le = LeesEdwards(0.05)
-    assert le.velocity(20.0) == 1.0
-    assert le.offset(25.0, 10.0, 20.0) == pytest.approx(5.0)
-    assert 0.0 <= LeesEdwards(-0.05).offset(25.0, 10.0, 20.0) < 10.0
-    with pytest.raises(Exception, match="shear.rate = 0.0: must be a finite, non-zero"):
-        LeesEdwards(0.0)
+    box = Box(10.0, 10.0, 20.0, shear_rate=0.05)
+    assert box.shear_velocity == 1.0 and box.sheared
+    assert box.offset_at(25.0) == pytest.approx(5.0)
+    assert box.set_time(25.0) == box.shear_offset == box.offset_at(25.0)
+    assert 0.0 <= Box(10.0, 10.0, 20.0, shear_rate=-0.05).offset_at(25.0) < 10.0
+    assert Box(10.0, 10.0, 20.0).set_time(25.0) == 0.0
+    with pytest.raises(Exception, match="shear.rate = inf: must be finite"):
+        Box(1.0, 1.0, 1.0, shear_rate=float("inf"))
 
 
 def _stream_one(x, v, delta, U, L=(6.0, 6.0, 6.0)):

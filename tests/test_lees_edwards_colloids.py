@@ -5,18 +5,16 @@ physical pair away from any boundary, against naive twins, and by momentum bookk
 import naive
 import numpy as np
 import pytest
+from inputs import compute_one_type, one_type_pair
 
-from nanorheo import Box, Simulation, Species, State
+from nanorheo import Box, Simulation, Species, State, force
 from nanorheo.core import rng
-from nanorheo.md import _kernels as md_kernels
 from nanorheo.md.build import random_packing, solvent_outside
-from nanorheo.md.nlist import NeighborList
-from nanorheo.md.potential import PairPotential
+from nanorheo.nlist import _kernels as nlist_kernels
 from nanorheo.srd import SRDIntegrator
 from nanorheo.srd import _colloid_kernels as K
-from nanorheo.srd.colloids import Colloids, bounce_back
+from nanorheo.srd.colloids import bounce_back, colloid_state
 from nanorheo.srd.coupled import ColloidSRDIntegrator
-from nanorheo.srd.lees_edwards import LeesEdwards
 
 L3 = np.array([10.0, 9.0, 11.0])
 
@@ -26,7 +24,7 @@ def test_sheared_neighbor_list_matches_all_pairs(ncell):
     rg = np.random.default_rng(2)
     x = rg.random((150, 3)) * L3
     delta, rcut = 3.7, 2.5
-    start, neigh = md_kernels.neighbor_list(x, L3, rcut, np.array(ncell), delta)
+    start, neigh = nlist_kernels.neighbor_list(x, L3, rcut, np.array(ncell), delta)
     d = naive.sheared_separation(x[:, None] - x[None], L3, delta)
     close = (d**2).sum(-1) < rcut**2
     np.fill_diagonal(close, False)
@@ -37,17 +35,16 @@ def test_sheared_neighbor_list_matches_all_pairs(ncell):
 def test_pair_force_through_the_sheared_boundary_is_the_image_pair():
     """Two WCA colloids meeting through z = Lz: forces and the pair virial z_ij F_x equal those
     of the same pair placed in the middle of a plain box."""
-    box = Box(*L3)
     delta = 2.35
-    pot = PairPotential("wca", rcut=2 ** (1 / 6) * 2.0, eps=1.0, sigma_add=0.0)
+    box = Box(*L3, shear_rate=0.1, shear_offset=delta)
+    wca = dict(epsilon=1.0, sigma_add=0.0)
     # colloid 1 near the top; colloid 0 near the bottom, seen from 1 at x + delta, z + Lz
     x = np.array([[4.45, 4.0, 0.2], [5.0, 4.3, 10.4]])
-    f, e, w = np.zeros((2, 3)), np.zeros(2), np.zeros(2)
-    pot.compute(x, np.ones(2), box, NeighborList(pot.rcut, 0.3), f, e, delta, w)
+    f, e, w = compute_one_type(one_type_pair(force.WCA, 2 ** (1 / 6) * 2.0, **wca), x, 1.0, box)
     y = np.array([[4.45 + delta, 4.0, 0.2 + 11.0], [5.0, 4.3, 10.4]])
     y[:, 2] -= 5.0  # both away from the z boundary of a plain box
-    g, e2, w2 = np.zeros((2, 3)), np.zeros(2), np.zeros(2)
-    pot.compute(y, np.ones(2), box, NeighborList(pot.rcut, 0.3), g, e2, 0.0, w2)
+    g, e2, w2 = compute_one_type(one_type_pair(force.WCA, 2 ** (1 / 6) * 2.0, **wca), y, 1.0,
+                                 Box(*L3))
     assert np.abs(f[0]).max() > 0.1  # they do touch
     np.testing.assert_allclose(f, g, rtol=1e-12, atol=1e-14)
     np.testing.assert_allclose(e, e2, rtol=1e-12)
@@ -75,17 +72,17 @@ def test_bounce_through_the_sheared_boundary_is_the_image_bounce(side, rule):
                         0.9 if n == -1 else 19.1])
     omega = np.array([0.0, 0.1, 0.0])
 
-    def run(box, x0, vel, delta, le_u):
+    def run(box, x0, vel):
         x0 = np.array([x0])
         st = State(box, x0 + vel * dt, np.array([vel]), species=[Species("srd", mass=1.0)])
         box.wrap(st.positions, st.images)
-        col = Colloids(np.array([c0 + vc * dt]), np.array([vc]), np.array([omega]), 1.0, 10.0)
-        stats = bounce_back(st, col, np.array([c0]), dt, rule, kT=1.0, seed=3, timestep=5,
-                            delta=delta, le_u=le_u)
+        col = colloid_state(np.array([c0 + vc * dt]), np.array([vc]), np.array([omega]), 1.0,
+                            10.0)
+        stats = bounce_back(st, col, np.array([c0]), dt, rule, kT=1.0, seed=3, timestep=5)
         assert stats.bounces == 1 and stats.pushed == 0
         return st, col, stats
 
-    st, col, s1 = run(Box(*L), x_start, v, delta_end, U)
+    st, col, s1 = run(Box(*L, shear_rate=U / L[2], shear_offset=delta_end), x_start, v)
     # the twin: the particle's copy in the colloid's frame, in a plain box 40 tall (the
     # colloid 10 up from where it was, away from every boundary)
     up = np.array([0.0, 0.0, 10.0])
@@ -93,7 +90,7 @@ def test_bounce_through_the_sheared_boundary_is_the_image_bounce(side, rule):
     twin_v = v - np.array([n * U, 0.0, 0.0])
     c_saved = c0.copy()
     c0[:] = c0 + up
-    tw, tcol, s2 = run(Box(20.0, 20.0, 40.0), twin_x, twin_v, 0.0, 0.0)
+    tw, tcol, s2 = run(Box(20.0, 20.0, 40.0), twin_x, twin_v)
     c0[:] = c_saved
     got = st.positions[0] - np.array([n * delta_end, 0.0, n * L[2]]) + up
     want = tw.positions[0].copy()
@@ -158,7 +155,7 @@ def test_virtual_cells_through_the_sheared_boundary_match_sampling(cz, sz):
 
 
 def _sheared_suspension(rate=0.05, seed=1):
-    box = Box(12, 12, 12)
+    box = Box(12, 12, 12, shear_rate=rate)
     R = 2.0
     c = random_packing(box, R, n=5, seed=seed)
     c[:2, 2] = [0.25, 11.75]  # two colloids across the sheared boundary from the start
@@ -172,10 +169,11 @@ def _sheared_suspension(rate=0.05, seed=1):
     vcol = rg.normal(0, 0.05, (len(c), 3))
     vcol[:2, 2] = [-0.3, 0.3]  # heading through z = 0 and z = Lz (0.25 away; the friction
     # stops them within ~0.5)
-    col = Colloids(c, vcol, rg.normal(0, 0.05, (len(c), 3)), R, mass)
+    col = colloid_state(c, vcol, rg.normal(0, 0.05, (len(c), 3)), R, mass)
     sim = Simulation(st, seed=seed)
-    pot = PairPotential("wca", rcut=2 ** (1 / 6) * 2 * R + 0.01, eps=1.0, sigma_add=0.0)
-    srd = SRDIntegrator(dt=0.1, lees_edwards=LeesEdwards(rate))
+    pot = one_type_pair(force.WCA, 2 ** (1 / 6) * 2 * R + 0.01, 0.3 * R, epsilon=1.0,
+                        sigma_add=0.0)
+    srd = SRDIntegrator(dt=0.1)
     sim.operations.integrator = ColloidSRDIntegrator(srd, col, pot, md_steps=5)
     return sim, col
 
@@ -187,12 +185,12 @@ def test_sheared_suspension_momentum_changes_only_through_the_boundary():
     sim, col = _sheared_suspension()
     st = sim.state
     it = sim.operations.integrator
-    U = it.srd.lees_edwards.velocity(st.box.Lz)
+    U = st.box.shear_velocity
 
     def ledger():
         p = st.momentum() + col.momentum()
         p[0] += U * (st.species[0].mass * st.images[:, 2].sum()
-                     + (col.mass * it.z_crossings).sum())
+                     + (col.masses * it.z_crossings).sum())
         return p
 
     p0 = ledger()
@@ -207,7 +205,8 @@ def test_sheared_suspension_momentum_changes_only_through_the_boundary():
     assert np.abs(ledger() - p0).max() < 1e-10 * scale
     assert it.pushed < 1e-3 * it.bounces
     # no SRD particle inside a colloid or one of its sheared images
-    delta = it.srd.lees_edwards.offset(sim.timestep * it.dt, st.box.Lx, st.box.Lz)
+    delta = st.box.shear_offset
+    assert delta == st.box.offset_at(sim.timestep * it.dt)
     d = naive.sheared_separation(st.positions[:, None] - col.positions[None],
                                  st.box.lengths, delta)
     assert np.sqrt((d**2).sum(-1)).min() >= 2.0 * (1 - 1e-9)

@@ -6,9 +6,10 @@ import numpy as np
 import pytest
 
 from nanorheo import Box
-from nanorheo.analysis.msd import diffusion, msd, yeh_hummer
+from nanorheo.analysis.msd import diffusion, msd
 from nanorheo.analysis.rdf import rdf
 from nanorheo.core.errors import ConfigError
+from nanorheo.theory.periodic import yeh_hummer
 
 
 def _brownian(D, dt, frames, n, seed):

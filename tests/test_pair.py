@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from nanorheo.backends import lammps as lmp
-from nanorheo.md import pair
+from nanorheo.force import formulas as pair
 
 CASES = [  # (function, args, r values)
     (pair.lj, (1.3, 0.9), np.linspace(0.85, 2.5, 12)),

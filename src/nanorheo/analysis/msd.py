@@ -4,9 +4,7 @@
 MSD(t) = < |r_i(t0 + t) - r_i(t0)|^2 > over particles i and time origins t0, from unwrapped
 positions. D from the slope of MSD(t) = 6 D t over a fitting window; the error comes from
 splitting the trajectory into blocks, each giving its own D. In a periodic cubic box of edge L
-the hydrodynamic self-interaction lowers D: D_inf = D_pbc + xi kT / (6 pi eta L) with
-xi = 2.837297 (Yeh & Hummer, J. Phys. Chem. B 108, 15873 (2004), doi:10.1021/jp0477147;
-Dünweg & Kremer, J. Chem. Phys. 99, 6983 (1993)).
+the hydrodynamic self-interaction lowers D (:func:`nanorheo.theory.periodic.yeh_hummer`).
 """
 
 from __future__ import annotations
@@ -17,9 +15,6 @@ import numpy as np
 
 from nanorheo.analysis.blocks import block_mean
 from nanorheo.core.errors import require
-
-YEH_HUMMER_XI = 2.837297
-"""Madelung-like constant of the Yeh–Hummer correction for a cubic periodic box."""
 
 
 def msd(unwrapped: np.ndarray, max_lag: int | None = None) -> np.ndarray:
@@ -68,8 +63,3 @@ def diffusion(unwrapped: np.ndarray, frame_dt: float, t_min: float, t_max: float
         values.append(diffusion_from_msd(np.arange(max_lag + 1) * frame_dt, m, t_min, t_max))
     return block_mean(np.array(values))
 
-
-def yeh_hummer(D_pbc: float, kT: float, eta: float, L: float) -> float:
-    """Infinite-system diffusion coefficient D_pbc + 2.837297 kT / (6 pi eta L)."""
-    require(eta > 0 and L > 0, "eta/L", (eta, L), "must be > 0")
-    return D_pbc + YEH_HUMMER_XI * kT / (6.0 * math.pi * eta * L)

@@ -15,15 +15,7 @@ import time
 
 import numba
 
-from nanorheo.backends.lammps import (
-    COLLOID_A0,
-    COLLOID_BOX,
-    COLLOID_DIAMETER,
-    COLLOID_LAMBDA,
-    COLLOID_LATTICE,
-    COLLOID_M,
-    COLLOID_NEVERY,
-)
+from nanorheo.backends.lammps import colloid as problem
 from nanorheo.core.box import Box
 from nanorheo.core.errors import require
 from nanorheo.simulation import Simulation, set_threads
@@ -119,7 +111,8 @@ def _lammps_side(cells, density, steps, lam, ranks, repeats, ours) -> dict:
 
 
 
-def build_srd_colloid(seed: int = 1, md_steps: int = COLLOID_NEVERY, virtual: bool = True):
+def build_srd_colloid(seed: int = 1, md_steps: int = problem.COLLOID_NEVERY,
+                      virtual: bool = True):
     """The benchmark system as a Simulation (SRD fluid + ColloidSRDIntegrator), the one LAMMPS
     runs (:mod:`nanorheo.backends.lammps`, ``COLLOID_*``): colloids of diameter 1 in a 10^3
     box on a 7^3 lattice (phi ~ 0.18), a0 = 0.25, M = 5, lambda = 0.6 a0, no-slip, WCA
@@ -135,25 +128,26 @@ def build_srd_colloid(seed: int = 1, md_steps: int = COLLOID_NEVERY, virtual: bo
     from nanorheo.srd.colloids import COLLOID_TYPE, colloid_state
     from nanorheo.srd.coupled import ColloidSRDIntegrator
 
-    box = Box(COLLOID_BOX, COLLOID_BOX, COLLOID_BOX)
-    h = COLLOID_BOX / COLLOID_LATTICE
-    g = (np.arange(COLLOID_LATTICE) + 0.5) * h
+    box = Box(problem.COLLOID_BOX, problem.COLLOID_BOX, problem.COLLOID_BOX)
+    h = problem.COLLOID_BOX / problem.COLLOID_LATTICE
+    g = (np.arange(problem.COLLOID_LATTICE) + 0.5) * h
     c = np.array(np.meshgrid(g, g, g, indexing="ij")).reshape(3, -1).T.copy()
-    radius = 0.5 * COLLOID_DIAMETER
-    x = solvent_outside(box, c, np.full(len(c), radius), COLLOID_M, a0=COLLOID_A0, seed=seed)
+    radius = 0.5 * problem.COLLOID_DIAMETER
+    x = solvent_outside(box, c, np.full(len(c), radius), problem.COLLOID_M,
+                        a0=problem.COLLOID_A0, seed=seed)
     rg = np.random.default_rng(seed)
     v = rg.normal(0.0, 1.0, (len(x), 3))
     v -= v.mean(axis=0)
     state = State(box, x, v, species=[Species("srd")])
-    rho = COLLOID_M / COLLOID_A0**3
+    rho = problem.COLLOID_M / problem.COLLOID_A0**3
     colloids = colloid_state(c, rg.normal(0.0, math.sqrt(1.0 / (rho * math.pi / 6)), (len(c), 3)),
-                        np.zeros((len(c), 3)), radius, rho * math.pi / 6)
+                             np.zeros((len(c), 3)), radius, rho * math.pi / 6)
     sim = Simulation(state, seed=seed)
     wca = WCA(Cell(buffer=0.3 * radius), default_r_cut=2 ** (1 / 6) * 2 * radius + 1e-9)
     wca.params[(COLLOID_TYPE, COLLOID_TYPE)] = dict(epsilon=1.0, sigma_add=0.0)
     sim.operations.integrator = ColloidSRDIntegrator(
-        SRDIntegrator(dt=COLLOID_LAMBDA, a0=COLLOID_A0), colloids, wca, md_steps=md_steps,
-        rule="no-slip", virtual=virtual)
+        SRDIntegrator(dt=problem.COLLOID_LAMBDA, a0=problem.COLLOID_A0), colloids, wca,
+        md_steps=md_steps, rule="no-slip", virtual=virtual)
     return sim
 
 
@@ -165,7 +159,8 @@ def health_cost(sim: Simulation, step_wall_s: float, samples: int = 20) -> dict:
     from nanorheo.srd.health import srd_checks
 
     integ = sim.operations.integrator
-    monitor = HealthMonitor(srd_checks(integ.srd, box, integ.srd.kT, 1, 0, coupled=integ))
+    monitor = HealthMonitor(srd_checks(integ.srd, sim.state.box, integ.srd.kT, 1, 0,
+                                       coupled=integ))
     monitor.attach(sim)
     times = []
     for _ in range(samples):

@@ -38,8 +38,9 @@ RULES = {
     "Re": "particle Reynolds number > 0.1: inertia not negligible",
     "Ma": "Mach number > 0.2: compressibility effects",
     "Sc": "Schmidt number < 1: gas-like solvent, momentum diffuses slower than particles",
-    "Kn": "Knudsen number lambda/R > 0.1: rarefied flow around the colloid (measured drag "
-          "0.72 of Stokes at Kn = 0.3, 0.82 at Kn = 0.05; docs/colloids.md)",
+    "Kn": "Knudsen number lambda/R > 0.1: rarefied flow around the colloid (slip colloids, "
+          "SRD+a, R = 2 a0: drag ~0.75 of Stokes' at Kn = 0.3, ~0.92 at Kn 0.025-0.15; "
+          "docs/colloids.md)",
     "hierarchy": "time scales out of order: need t_collision < t_sound < t_nu < t_D",
     "resolution": "colloid radius < 3 a0: one colloid's drag is Stokes' (0.985 at R = 2 a0, "
                   "lambda = 0.1 a0), but the suspension's eta(phi) misses the Krieger–Dougherty "
@@ -47,9 +48,10 @@ RULES = {
                   "with phi_c 0.595; docs/colloids.md, Resolution); the work per unit of physical "
                   "time grows as (R/a0)^6",
     "slip": "slip colloids: the standard collision, which does not keep angular momentum, "
-            "lowers their friction 25-40 % (Theers et al., PRE 93, 032604 (2016)); with "
-            "srd.angular_momentum = true and colloids.virtual = false the measured D is 0.91 "
-            "and the drag 0.88 of 4 pi eta_s R at R = 2 a0 (docs/colloids.md). This dt assumes "
+            "lowers their friction ~19 % at R = 2 a0 (Theers et al., PRE 93, 032604 (2016)), "
+            "so a run needs srd.angular_momentum = true (and colloids.virtual = false): then "
+            "the measured D is 1.07 and the drag 0.94 of Stokes' at R = 2 a0 "
+            "(docs/colloids.md). This dt assumes "
             "the standard collision's viscosity: SRD+a's is lower (nanorheo theory srd "
             "--angular-momentum)",
 }

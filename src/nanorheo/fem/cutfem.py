@@ -39,8 +39,8 @@ gaps (periodic images included) must exceed 2 maxh so that no element is cut by 
 the force on sphere i integrates the interface flux times the indicator of
 |x - c_i| < a_i + maxh, and the Nitsche data is the piecewise sphere velocity.
 
-Measured (c = 0.125, one thread, centred): K = 4.3019 at maxh 0.125 (14 k unknowns, 4 s),
-4.3002 at maxh 0.1 (20 k, 8 s), 4.2947 at 0.07 (52 k, 56 s); Zick & Homsy 4.292.
+Accuracy against Zick & Homsy's K and against the re-meshed solver: docs/fem.md, "Fixed mesh:
+CutFEM".
 
 References: E. Burman, P. Hansbo, Fictitious domain finite element methods using cut
 elements: II, Appl. Numer. Math. 62 (2012) 328; E. Burman, P. Hansbo, Fictitious domain

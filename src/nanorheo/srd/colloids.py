@@ -20,6 +20,7 @@ from nanorheo.core.box import Box
 from nanorheo.core.errors import SimulationError, require
 from nanorheo.core.state import Species, State
 from nanorheo.srd import _colloid_kernels as K
+from nanorheo.theory import periodic
 
 RULES = {"slip": K.RULE_SLIP, "no-slip": K.RULE_NO_SLIP, "bounce-back": K.RULE_BOUNCE_BACK}
 
@@ -28,7 +29,7 @@ def stokes_coefficient(rule: str) -> float:
     """c of the Stokes drag c pi eta R U on a sphere with this surface rule: 6 for the no-slip
     rules (stochastic no-slip, bounce-back), 4 for slip."""
     require(rule in RULES, "colloids.rule", rule, f"must be one of {list(RULES)}")
-    return 4.0 if rule == "slip" else 6.0
+    return periodic.stokes_coefficient(slip=rule == "slip")
 
 
 #: the type name of the colloids of an SRD suspension

@@ -407,6 +407,7 @@ class ColloidSRDIntegrator(Integrator):
         self.z_crossings = np.array(state.get("z_crossings", np.zeros_like(self.z_crossings)),
                                     dtype=np.int64)
         self.srd.positions_changed()
-        self._box.shear_offset = float(state.get("delta", 0.0))
-        self.md.compute_forces(c)
         self.md.closest = float(state.get("closest", self.md.closest))
+        if self._box is not None:  # loaded into an attached run (else attach computes them)
+            self._box.shear_offset = float(state.get("delta", 0.0))
+            self.md.compute_forces(c)

@@ -171,8 +171,8 @@ def _nan(x):
 
 def srd_checks(integrator, box, kT: float, slabs: int, start: int,
                thermostat=None, viscosity=None, coupled=None) -> list[Check]:
-    """The checks of an SRD run: ``integrator`` the solvent's in ``box``, ``kT`` the target, ``slabs``
-    the peculiar-temperature slabs, ``start`` the last equilibration step; ``thermostat``
+    """The checks of an SRD run: ``integrator`` the solvent's in ``box``, ``kT`` the target,
+    ``slabs`` the peculiar-temperature slabs, ``start`` the last equilibration step; ``thermostat``
     (a :class:`~nanorheo.srd.lees_edwards.ProfileThermostat`) and ``viscosity`` (the
     Lees–Edwards estimator) add the energy budget; ``coupled`` (the colloid integrator) adds
     the colloids' checks."""

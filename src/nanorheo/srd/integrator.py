@@ -47,9 +47,9 @@ class SRDIntegrator(Integrator):
     Lees–Edwards boundaries (:mod:`nanorheo.srd.lees_edwards`) come from the box: a State whose
     ``box.shear_rate`` is non-zero is sheared (``sheared`` after attaching).
     stress_every : with Lees–Edwards, add the collisional momentum flux of every
-        ``stress_every``-th collision to ``stress_sum`` (0: never). Every collision (1, the
-        default) costs little and cut the error of a suspension's viscosity 3.8 x against
-        every 10th (docs/colloids.md).
+        ``stress_every``-th collision to ``stress_sum`` (0: never; default 1, every
+        collision: successive collisions' stresses are nearly uncorrelated, so each sample
+        adds information; docs/colloids.md, "Parameters and defaults").
     angular_momentum : the angular-momentum-conserving collision (SRD+a,
         :mod:`nanorheo.srd._angular_kernels`): each cell keeps its angular momentum as well;
         periodic boxes only (no walls, no Lees–Edwards), thermostat ``"none"``, ``"mbs"`` or
@@ -439,7 +439,7 @@ class SRDIntegrator(Integrator):
 
     def load_state_dict(self, state: dict) -> None:
         self.collisions = int(state["collisions"])
-        if self.sheared and "stress_sum" in state:
+        if "stress_sum" in state:  # a sheared run's (loaded before attach sets ``sheared``)
             self.stress_sum = float(state["stress_sum"])
             self.stress_samples = int(state["stress_samples"])
         if self.walls is not None and "wall_dp" in state:

@@ -2,11 +2,12 @@
 
 The box holds the shear (:class:`nanorheo.core.box.Box` ``shear_rate``): the periodic image
 above it (z + Lz) slides along x at U = gamma_dot Lz, at time t displaced by delta(t) = U t mod
-Lx (Lees & Edwards, J. Phys. C 5, 1921 (1972)). A particle leaving through z = Lz re-enters at z = 0 displaced by -delta with v_x - U;
-collision cells straddling that boundary take the particles from the other side as images
-(x +- delta, v_x +- U), so the collisions are done in the sheared frame (Kikuchi, Pooley, Ryder
-& Yeomans, J. Chem. Phys. 119, 6388 (2003)). The cell thermostats act on velocities relative to
-the cell mean, i.e. on the peculiar velocities, as a sheared fluid needs.
+Lx (Lees & Edwards, J. Phys. C 5, 1921 (1972)). A particle leaving through z = Lz re-enters at
+z = 0 displaced by -delta with v_x - U; collision cells straddling that boundary take the
+particles from the other side as images (x +- delta, v_x +- U), so the collisions are done in
+the sheared frame (Kikuchi, Pooley, Ryder & Yeomans, J. Chem. Phys. 119, 6388 (2003)). The cell
+thermostats act on velocities relative to the cell mean, i.e. on the peculiar velocities, as a
+sheared fluid needs.
 
 The steady flow is u_x(z) = gamma_dot (z - Lz/2) (total momentum zero); the shear stress is
 measured from the momentum flux Pi_xz (kinetic + collisional), eta = -<Pi_xz> / gamma_dot

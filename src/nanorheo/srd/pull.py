@@ -7,13 +7,12 @@ held against a uniform pressure gradient: the setting of Hasimoto, J. Fluid Mech
 (1959)). The drag is compared with the colloid's velocity relative to the mean solvent
 velocity.
 
-A held colloid is made heavy (:data:`HELD_MASS_FACTOR` x its mass): within a step it moves
-with the velocity its collision and bounce impulses leave it, and with its own mass a
-density-matched colloid of R = 2 a0 pulled at 0.05 a0/tau ran 7 % slower than imposed while
-its virtual particles moved at the imposed speed, so the drag depended on which speed one
-divided by (0.98 or 1.05 of Stokes' in one run; heavy, over four seeds: 0.985; docs/colloids.md,
-"A held colloid must be heavy"). Heavy, it follows the imposed path and hardly rotates (a
-translating sphere feels no mean torque).
+A held colloid is made heavy (:data:`HELD_MASS_FACTOR` x its mass). Within a step it moves
+with the velocity its collision and bounce impulses leave it, a fraction ~F dt / (M U) below
+the imposed speed U (F the drag, M its mass), while its virtual particles move at the imposed
+speed (the implicit exchange treats it as infinitely heavy); heavy, it follows the imposed path
+and hardly rotates (a translating sphere feels no mean torque), so the drag does not depend on
+which of the two speeds divides it (docs/colloids.md, "A held colloid must be heavy").
 """
 
 from __future__ import annotations

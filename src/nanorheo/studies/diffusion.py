@@ -1,4 +1,6 @@
-"""Diffusion of one colloid in the SRD solvent against Stokes–Einstein (issue 3 validation)."""
+"""Diffusion of one colloid in the SRD solvent, compared with Stokes–Einstein kT/(6 pi eta R)
+(no-slip) or kT/(4 pi eta R) (slip) after the Yeh–Hummer finite-box correction (Yeh & Hummer,
+J. Phys. Chem. B 108, 15873 (2004))."""
 
 from __future__ import annotations
 
@@ -7,13 +9,14 @@ import time
 
 import numpy as np
 
-from nanorheo.analysis.msd import diffusion, yeh_hummer
+from nanorheo.analysis.msd import diffusion
 from nanorheo.core.box import Box
 from nanorheo.simulation import Simulation
 from nanorheo.srd import SRDIntegrator, theory
 from nanorheo.srd.build import fluid_around
 from nanorheo.srd.colloids import colloid_state, stokes_coefficient
 from nanorheo.srd.coupled import VIRTUAL_DENSITY_RATIO, ColloidSRDIntegrator
+from nanorheo.theory.periodic import yeh_hummer
 
 #: the cell thermostat of SRD+a runs (SRD+a does not keep energy): Maxwell–Boltzmann scaling,
 #: which keeps the velocities Maxwellian; rescaling to the mean made a slip colloid run ~10 %
@@ -84,8 +87,8 @@ def one_colloid(rule: str = "no-slip", steps: int = 200_000, L: int = 16, radius
 
     The MSD is fitted over ``t_fit`` [tau], by default 2–6 x :func:`box_relaxation_time`: the
     Yeh–Hummer correction is that of the long-time D in the periodic box, which the MSD slope
-    reaches only once the box's shear modes have relaxed (at 10–50 tau it read 8 % low for slip
-    SRD+a, 3–5 % for the standard collision; docs/colloids.md)."""
+    reaches only once the box's shear modes have relaxed (an earlier window reads low;
+    docs/colloids.md, "Parameters and defaults")."""
     sim, integ = single_colloid(rule, L, radius, lam, seed, virtual, threads,
                                angular_momentum=angular_momentum,
                                virtual_density_ratio=virtual_density_ratio)

@@ -26,6 +26,7 @@ from nanorheo.io.files import atomic_write_json
 from nanorheo.io.table import write_table
 from nanorheo.md.build import volume_fraction
 from nanorheo.run import srd_shear
+from nanorheo.theory.periodic import yeh_hummer
 from nanorheo.theory.suspension import einstein_batchelor, krieger_dougherty
 
 #: short- and long-time self-diffusion slopes d(D/D0)/dphi of hard spheres (Batchelor, J.
@@ -338,8 +339,6 @@ def _diffusion_table(dilute: dict, rows: list[dict], box: dict) -> dict:
     """Ratios D/D0 (periodic box and Yeh–Hummer corrected, see :func:`diffusion_vs_phi`) and
     the initial-slope fits from the one-colloid run ``dilute`` and the suspension ``rows``
     (each with ``phi``, ``D``, ``D_err`` [a0^2/tau]); adds the ratios to ``rows``."""
-    from nanorheo.analysis.msd import YEH_HUMMER_XI
-
     cells = box["cells"]
     cubic = cells[0] == cells[1] == cells[2]
 
@@ -347,7 +346,7 @@ def _diffusion_table(dilute: dict, rows: list[dict], box: dict) -> dict:
         if not cubic:
             return d
         eta = box["eta_s"] * einstein_batchelor(phi)
-        return d + YEH_HUMMER_XI * box["kT"] / (6.0 * math.pi * eta * cells[0] * box["a0"])
+        return yeh_hummer(d, box["kT"], eta, cells[0] * box["a0"])
 
     d0, d0_err = dilute["D"], dilute["D_err"]
     d0_inf = corrected(d0, dilute["phi"])

@@ -1,5 +1,6 @@
 """``nanorheo validate fem``: the finite-element solver's checks, measured against exact
-solutions and Zick & Homsy (issue 4's criteria). The same functions back the tests."""
+solutions and Zick & Homsy (criteria and figures: docs/fem.md). The same functions back the
+tests."""
 
 from __future__ import annotations
 

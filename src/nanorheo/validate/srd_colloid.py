@@ -42,9 +42,9 @@ def _totals(job) -> tuple[np.ndarray, np.ndarray, float, float]:
 
 def conservation(steps: int = 1000, rule: str = "no-slip") -> list[Check]:
     """Total momentum over ``steps`` coupled steps (no thermostat, no swaps), to 1e-10
-    relative. (Angular momentum is no check here: the standard collision does not keep it,
-    dL / sum |r x p| ~ 5e-3 over 1000 steps, a property of the collision, docs/colloids.md;
-    SRD+a keeps it with the periodic image terms booked: tests/test_angular_momentum.py.)"""
+    relative. (Angular momentum is no check here: the standard collision does not keep it, a
+    property of the collision, docs/colloids.md, "Conservation"; SRD+a keeps it with the
+    periodic image terms booked: tests/test_angular_momentum.py.)"""
     job = srd_shear.build(cfg.parse(_merge(SMALL, {"colloids": {"rule": rule}})))
     P0, _, sp, _ = _totals(job)
     job.sim.run(steps, progress=False)
@@ -110,7 +110,7 @@ def diffusion(rule: str, steps: int = 200_000, threads: int | None = None,
 def drag(rule: str, steps: int = 60_000, threads: int | None = None, radius: float = 2.0,
          L: int = 16, name: str | None = None, **options) -> Check:
     """Drag on a colloid pulled at 0.05 a0/tau within 10 % of Stokes with the periodic-array
-    correction of :func:`nanorheo.studies.drag.periodic_drag` (R = ``radius`` a0 in an L^3
+    correction of :func:`nanorheo.theory.periodic.periodic_drag` (R = ``radius`` a0 in an L^3
     box); ``options`` go to :func:`nanorheo.studies.drag.pulled_colloid`."""
     from nanorheo.studies.drag import pulled_colloid
 
