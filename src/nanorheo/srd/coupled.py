@@ -8,7 +8,7 @@ Total linear momentum is conserved to rounding. Angular momentum is exchanged ex
 colloid surfaces, but the standard SRD collision (rotation of relative velocities in a cell)
 does not conserve it; with ``srd.angular_momentum`` (SRD+a, Noguchi & Gompper, PRE 78, 016706
 (2008)) every cell does, and without pair forces the whole suspension keeps it up to the
-periodic image terms (tests/test_angular_momentum.py). Collision cells cut by colloids get
+periodic image terms (tests/srd/test_angular_momentum.py). Collision cells cut by colloids get
 virtual particles moving with the colloid (``virtual=True``: cell sums for the standard rule,
 point particles inside the colloid for SRD+a), whose impulse goes to the colloid.
 

@@ -7,7 +7,7 @@ impulse the fluid gives the sphere (without the body force's share on the sphere
 c F) and the speed relative to the fluid particles' mean (the interstitial velocity, U / (1 - c)),
 so its drag is (1 - c)^2 F, c = 4 pi x^3 / 3 (1.6 % at x = 1/8):
 :func:`~nanorheo.theory.periodic.periodic_drag`. The finite-element solution of
-the same periodic problem (:mod:`nanorheo.fem.slip` for slip) checks both (tests/test_fem.py).
+the same periodic problem (:mod:`nanorheo.fem.slip` for slip) checks both (tests/fem/test_fem.py).
 """
 
 from __future__ import annotations

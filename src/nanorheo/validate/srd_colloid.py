@@ -44,7 +44,7 @@ def conservation(steps: int = 1000, rule: str = "no-slip") -> list[Check]:
     """Total momentum over ``steps`` coupled steps (no thermostat, no swaps), to 1e-10
     relative. (Angular momentum is no check here: the standard collision does not keep it, a
     property of the collision, docs/colloids.md, "Conservation"; SRD+a keeps it with the
-    periodic image terms booked: tests/test_angular_momentum.py.)"""
+    periodic image terms booked: tests/srd/test_angular_momentum.py.)"""
     job = srd_shear.build(cfg.parse(_merge(SMALL, {"colloids": {"rule": rule}})))
     P0, _, sp, _ = _totals(job)
     job.sim.run(steps, progress=False)

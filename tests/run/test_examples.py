@@ -11,7 +11,7 @@ from nanorheo.core.errors import ConfigError
 from nanorheo.io import config as cfg
 from nanorheo.run import srd_shear
 
-EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
+EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 
 
 def _is_suspension(path) -> bool:
