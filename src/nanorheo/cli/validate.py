@@ -11,7 +11,12 @@ def command(args) -> int:
     from nanorheo.validate import srd_colloid as validate_srd_colloid
 
     only = args.only.split(",") if args.only else None
-    echo = None if args.json else print
+    # one line per finished check as it comes (on stderr with --json: stdout is the JSON), so a
+    # long suite shows its progress and an interrupted one leaves what it finished
+    stream = sys.stderr if args.json else sys.stdout
+
+    def echo(line: str) -> None:
+        print(line, file=stream, flush=True)
     if args.solver == "fem":
         from nanorheo.validate import fem as validate_fem
 
