@@ -104,7 +104,8 @@ class Pair:
     def tables(self, species) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(params (T, T, P), squared cutoffs (T, T), energy shifts (T, T)) for the types of
         ``species``; a pair without parameters does not interact (cutoff 0)."""
-        key = (tuple(species), self.params.version, self.r_cut.version, self.default_r_cut)
+        key = (id(species), len(species), self.params.version, self.r_cut.version,
+               self.default_r_cut)
         if self._tables_key == key:
             return self._tables
         t = len(species)
