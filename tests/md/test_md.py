@@ -111,6 +111,14 @@ def test_velocity_verlet_conserves_energy_and_momentum():
     assert vv.nlist.builds > 1  # the list was rebuilt as particles moved
 
 
+def test_md_in_a_sheared_box_is_refused_until_sllod():
+    st = State(Box(5, 5, 5, shear_rate=0.1), np.ones((1, 3)), np.zeros((1, 3)))
+    sim = Simulation(st, seed=1)
+    sim.operations.integrator = md.Integrator(0.001, methods=[md.methods.NVE()])
+    with pytest.raises(ConfigError, match="md.Integrator = 'Lees–Edwards box': is not supported"):
+        sim.run(1, progress=False)
+
+
 def test_overlapping_colloids_are_reported():
     box = Box(5, 5, 5)
     x = np.array([[1.0, 1.0, 1.0], [1.3, 1.0, 1.0], [3.0, 3.0, 3.0]])

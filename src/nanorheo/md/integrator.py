@@ -59,6 +59,9 @@ class Integrator(IntegratorBase):
 
     def bind(self, state, timestep: int = 0) -> None:
         """Allocate for ``state``, let the methods select their particles, compute the forces."""
+        require(not (state.wrapped and state.box.sheared), "md.Integrator", "Lees–Edwards box",
+                "is not supported for wrapped positions yet (their wrap through the sheared "
+                "boundary comes with SLLOD)")
         self._state = state
         self.select(state)
         self.forces = np.zeros_like(state.positions)
