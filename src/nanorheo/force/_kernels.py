@@ -31,8 +31,12 @@ def pair_energy(kind, r, ai, aj, p):
         return formulas.lj(r, p[0], p[1])
     if kind == KIND_WCA_EXPAND:  # p = (eps, sigma): WCA of the surface gap (lj/expand)
         return formulas.wca_expand(r, p[0], p[1], ai + aj - p[1])
-    if kind == KIND_COLLOID:  # p = (A, sigma)
-        return formulas.colloid_colloid(r, p[0], p[1], ai, aj)
+    if kind == KIND_COLLOID:  # p = (A, sigma); the branch of LAMMPS colloid from the radii
+        if ai > 0.0 and aj > 0.0:
+            return formulas.colloid_colloid(r, p[0], p[1], ai, aj)
+        if ai > 0.0 or aj > 0.0:
+            return formulas.colloid_solvent(r, p[0], p[1], ai + aj)
+        return formulas.colloid_point(r, p[0], p[1])
     if kind == KIND_YUKAWA:  # p = (A, kappa)
         return formulas.yukawa_colloid(r, p[0], p[1], ai, aj)
     if kind == KIND_OVERLAP:  # soft overlap energy (ai + aj - r)^2 / 2 (packing), no p
@@ -46,6 +50,8 @@ def pair_energy(kind, r, ai, aj, p):
 
 #: the empty windows (W = 0) of :func:`pair_forces`: the plain virial
 NO_WINDOWS = np.zeros((0, 3))
+#: the empty virial tensor (N = 0) of :func:`pair_forces`: not computed
+NO_TENSOR = np.zeros((0, 6))
 
 
 @njit(cache=True, inline="always")
@@ -68,7 +74,7 @@ def window_length(z, dz, windows, lz):
 
 @njit(parallel=True, cache=True)
 def pair_forces(x, L, typeid, radius, start, neigh, kind, params, rc2, shift, forces, energy,
-                delta, virial, windows, accumulate):
+                delta, virial, windows, accumulate, tensor):
     """Forces (N, 3) and per-particle energies (N,) (half of each pair energy, shifted by
     ``shift[ti, tj]`` so U(r_cut) = 0) from a full neighbour list; pairs at r^2 >= ``rc2[ti, tj]``
     are skipped. ``params`` (T, T, P): the form's parameters per type pair. Returns the smallest
@@ -76,15 +82,24 @@ def pair_forces(x, L, typeid, radius, start, neigh, kind, params, rc2, shift, fo
     periodic box); ``virial[i]`` = half of sum_j z_ij F_x,ij [energy], so sum(virial) = sum over
     pairs z_ij F_x,ij (the pair part of Pi_xz V). ``windows`` (W, 3): if W > 0, z_ij is replaced
     by :func:`window_length` of the pair's segment (``x`` wrapped into the box along z).
-    ``accumulate``: add to forces, energy and virial instead of overwriting them."""
+    ``tensor`` (N, 6) unless empty: per-particle halves of the pair virial sum_j r_ij,a F_ij,b
+    [energy] in the order xx, yy, zz, xy, xz, yz (LAMMPS' order). ``accumulate``: add to
+    forces, energy, virial and tensor instead of overwriting them."""
     n = x.shape[0]
     closest = np.full(n, np.inf)
+    with_tensor = tensor.shape[0] > 0
     for i in prange(n):
         fx = 0.0
         fy = 0.0
         fz = 0.0
         e = 0.0
         w = 0.0
+        txx = 0.0
+        tyy = 0.0
+        tzz = 0.0
+        txy = 0.0
+        txz = 0.0
+        tyz = 0.0
         ti = typeid[i]
         for q in range(start[i], start[i + 1]):
             j = neigh[q]
@@ -95,7 +110,9 @@ def pair_forces(x, L, typeid, radius, start, neigh, kind, params, rc2, shift, fo
             if r2 >= rc2[ti, tj]:
                 continue
             r = math.sqrt(r2)
-            closest[i] = min(closest[i], r / (radius[i] + radius[j]))
+            contact = radius[i] + radius[j]
+            if contact > 0.0:
+                closest[i] = min(closest[i], r / contact)
             u, du = pair_energy(kind, r, radius[i], radius[j], params[ti, tj])
             fx -= du * dx / r
             fy -= du * dy / r
@@ -104,16 +121,38 @@ def pair_forces(x, L, typeid, radius, start, neigh, kind, params, rc2, shift, fo
                                                                    L[2])
             w -= 0.5 * du * dx * lever / r
             e += 0.5 * (u - shift[ti, tj])
+            if with_tensor:
+                c = -0.5 * du / r
+                txx += c * dx * dx
+                tyy += c * dy * dy
+                tzz += c * dz * dz
+                txy += c * dx * dy
+                txz += c * dx * dz
+                tyz += c * dy * dz
         if accumulate:
             forces[i, 0] += fx
             forces[i, 1] += fy
             forces[i, 2] += fz
             energy[i] += e
             virial[i] += w
+            if with_tensor:
+                tensor[i, 0] += txx
+                tensor[i, 1] += tyy
+                tensor[i, 2] += tzz
+                tensor[i, 3] += txy
+                tensor[i, 4] += txz
+                tensor[i, 5] += tyz
         else:
             forces[i, 0] = fx
             forces[i, 1] = fy
             forces[i, 2] = fz
             energy[i] = e
             virial[i] = w
+            if with_tensor:
+                tensor[i, 0] = txx
+                tensor[i, 1] = tyy
+                tensor[i, 2] = tzz
+                tensor[i, 3] = txy
+                tensor[i, 4] = txz
+                tensor[i, 5] = tyz
     return closest.min() if n else np.inf

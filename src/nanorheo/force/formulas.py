@@ -11,6 +11,7 @@ one (tests cross-check them against LAMMPS ``pair_write`` when LAMMPS is install
   U_A = -(A/6) [2a1a2/(r^2-(a1+a2)^2) + 2a1a2/(r^2-(a1-a2)^2) + ln((r^2-(a1+a2)^2)/(r^2-(a1-a2)^2))]
   and the integrated repulsion
   U_R = (A/37800) (sigma^6/r) sum_k c_k (r^2 + b_k r + e_k)/(r + q_k)^7.
+- ``colloid_point``: two LJ particles in ``colloid``'s terms, A/36 [(sigma/r)^12 - (sigma/r)^6].
 - ``colloid_solvent``: an LJ particle and a sphere of radius a:
   U = 2 a^3 sigma^3 A / (9 (a^2 - r^2)^3) [1 - (5a^6 + 45a^4 r^2 + 63a^2 r^4 + 15 r^6) sigma^6
   / (15 (a - r)^6 (a + r)^6)].
@@ -112,6 +113,15 @@ def colloid_solvent(r, A, sigma, a):
     u = c / w3 - c * s6 * n / (15.0 * w9)
     du = 6.0 * c * r / (w3 * w) - c * s6 / 15.0 * (dn / w9 + 18.0 * r * n / (w9 * w))
     return u, du
+
+
+@njit(cache=True)
+def colloid_point(r, A, sigma):
+    """Two point particles of LAMMPS ``colloid`` (both diameters 0): A/36 [(sigma/r)^12 -
+    (sigma/r)^6], i.e. LJ with epsilon = A/144."""
+    sr6 = (sigma / r) ** 6
+    k = A / 36.0
+    return k * (sr6 * sr6 - sr6), -k * (12.0 * sr6 * sr6 - 6.0 * sr6) / r
 
 
 @njit(cache=True)

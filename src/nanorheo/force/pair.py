@@ -135,18 +135,21 @@ class Pair:
 
     def compute(self, x: np.ndarray, typeid: np.ndarray, radius: np.ndarray, species, box,
                 forces: np.ndarray, energy: np.ndarray, virial: np.ndarray,
-                windows: np.ndarray | None = None, accumulate: bool = False) -> float:
+                windows: np.ndarray | None = None, accumulate: bool = False,
+                tensor: np.ndarray | None = None) -> float:
         """Fill (or with ``accumulate`` add to) forces (N, 3), per-particle energies (N,) and
         the per-particle halves of sum_j z_ij F_x,ij (N,) [energy] for wrapped positions ``x``
         in ``box`` (its Lees–Edwards offset included); ``windows`` (W, 3) of (lo, hi, weight)
         along z: the pair flux through those windows instead of the virial
-        (:func:`nanorheo.force._kernels.window_length`). Returns min r / (a_i + a_j)."""
+        (:func:`nanorheo.force._kernels.window_length`); ``tensor`` (N, 6): the per-particle
+        virial tensor xx, yy, zz, xy, xz, yz as well. Returns min r / (a_i + a_j)."""
         params, rc2, shift = self.tables(species)
         self.nlist.update(x, box)
         self.closest = _kernels.pair_forces(
             x, box.lengths, typeid, radius, self.nlist.start, self.nlist.neigh, self.kind,
             params, rc2, shift, forces, energy, float(box.shear_offset), virial,
-            _kernels.NO_WINDOWS if windows is None else windows, accumulate)
+            _kernels.NO_WINDOWS if windows is None else windows, accumulate,
+            _kernels.NO_TENSOR if tensor is None else tensor)
         return self.closest
 
 
@@ -177,8 +180,12 @@ class WCAExpand(Pair):
 
 
 class Colloid(Pair):
-    """Integrated LJ spheres (Everaers & Ejtehadi; LAMMPS ``pair_style colloid``, the
-    colloid–colloid branch): Hamaker constant A [energy], LJ sigma of the material."""
+    """LAMMPS ``pair_style colloid`` (Everaers & Ejtehadi, PRE 67, 041710 (2003)): Hamaker
+    constant A [energy] and the LJ sigma of the material per type pair; the branch follows the
+    two types' radii — both > 0: two integrated LJ spheres; one 0: an LJ particle and a
+    sphere; both 0: A/36 [(sigma/r)^12 - (sigma/r)^6]. A LAMMPS ``pair_coeff i j A sigma d1 d2
+    rc`` maps to ``params[(i, j)] = dict(A=A, sigma=sigma)``, ``r_cut[(i, j)] = rc`` and the
+    types' radii d1/2, d2/2; ``pair_modify shift yes`` is ``mode="shift"``."""
 
     kind, names = _kernels.KIND_COLLOID, ("A", "sigma")
 

@@ -85,7 +85,8 @@ def random_packing(box: Box, radius: float, phi: float | None = None, n: int | N
         nl.update(x, box)
         closest = _kernels.pair_forces(x, box.lengths, typeid, grow, nl.start, nl.neigh,
                                        _kernels.KIND_OVERLAP, overlap, cut2, no_shift, force,
-                                       energy, 0.0, np.empty(n), _kernels.NO_WINDOWS, False)
+                                       energy, 0.0, np.empty(n), _kernels.NO_WINDOWS, False,
+                                       _kernels.NO_TENSOR)
         worst = 2.0 * grow[0] * (1.0 - min(closest, 1.0))  # largest overlap [length]
         if worst <= 1e-7 * radius:  # inside the 1e-6 margin: the true spheres do not touch
             break

@@ -29,11 +29,13 @@ class Integrator(IntegratorBase):
     SimulationError when a pair comes closer than this fraction of a_i + a_j (None: never).
     After each force computation: ``forces`` (N, 3) [force], ``potential_energy`` [energy],
     ``virial_xz`` = sum over pairs of z_ij F_x,ij [energy] (or the windowed flux with
-    ``stress_windows``), ``closest`` = the smallest r / (a_i + a_j) seen so far.
+    ``stress_windows``), ``closest`` = the smallest r / (a_i + a_j) seen so far; with
+    ``virial_tensor=True`` also ``virial`` (6,) = sum over pairs of r_ij,a F_ij,b [energy]
+    (xx, yy, zz, xy, xz, yz).
     """
 
     def __init__(self, dt: float, methods=(), forces=(), constraints=(),
-                 stop_overlap: float | None = 0.5):
+                 stop_overlap: float | None = 0.5, virial_tensor: bool = False):
         require(dt > 0, "md.dt", dt, "must be > 0")
         require(len(methods) > 0, "md.methods", list(methods), "needs at least one method")
         require(len(constraints) == 0, "md.constraints", list(constraints),
@@ -42,6 +44,8 @@ class Integrator(IntegratorBase):
         self.methods, self.force_list = list(methods), list(forces)
         self.constraints = list(constraints)
         self.stop_overlap = stop_overlap
+        self.virial_tensor = bool(virial_tensor)
+        self.virial = np.zeros(6)
         #: z windows (W, 3) of (lo, hi, weight) for the pair stress, or None for the whole box
         self.stress_windows: np.ndarray | None = None
         self.closest = np.inf
@@ -67,6 +71,7 @@ class Integrator(IntegratorBase):
         self.forces = np.zeros_like(state.positions)
         self._energy = np.zeros(state.N)
         self._virial = np.zeros(state.N)
+        self._tensor = np.zeros((state.N, 6)) if self.virial_tensor else None
         self.compute_forces(state, timestep)
 
     def select(self, state) -> None:
@@ -84,10 +89,13 @@ class Integrator(IntegratorBase):
         for k, f in enumerate(self.force_list):
             closest = min(closest, f.compute(x, typeid, radius, state.species, state.box,
                                              self.forces, self._energy, self._virial,
-                                             self.stress_windows, accumulate=k > 0))
+                                             self.stress_windows, accumulate=k > 0,
+                                             tensor=self._tensor))
         self.closest = min(self.closest, closest)
         self.potential_energy = float(self._energy.sum())
         self.virial_xz = float(self._virial.sum())
+        if self._tensor is not None:
+            self.virial = self._tensor.sum(axis=0)
         if self.stop_overlap is not None and closest < self.stop_overlap:
             raise SimulationError(f"step {timestep}: particles overlap (centre distance "
                                   f"{closest:.3g} of the contact distance)")

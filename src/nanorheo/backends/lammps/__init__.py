@@ -5,7 +5,8 @@ LAMMPS (through its Python wrapper) always runs in a separate process, optionall
 ``mpiexec``, on problems that :mod:`nanorheo` solves natively, so that throughput and physics can
 be compared side by side.  :mod:`.process`: shared libraries, MPI launcher and worker plumbing;
 :mod:`.srd`: the pure SRD fluid; :mod:`.colloid`: 343 colloids in an SRD solvent;
-:mod:`.tables`: ``pair_write`` tables; :mod:`.worker`: the worker's command line.  Importing this
+:mod:`.tables`: ``pair_write`` tables; :mod:`.snapshot`: forces, energy and virial of one
+configuration; :mod:`.worker`: the worker's command line.  Importing this
 package does not import :mod:`lammps`.
 """
 
@@ -17,6 +18,7 @@ from nanorheo.backends.lammps.process import (
     lammps_env,
     library_dirs,
 )
+from nanorheo.backends.lammps.snapshot import forces_energy_virial
 from nanorheo.backends.lammps.srd import SORT_BINSIZE, SORT_EVERY, run_srd_pure, srd_pure_commands
 from nanorheo.backends.lammps.tables import pair_table
 
@@ -24,6 +26,7 @@ __all__ = [
     "SORT_BINSIZE",
     "SORT_EVERY",
     "find_mpiexec",
+    "forces_energy_virial",
     "lammps_available",
     "lammps_env",
     "library_dirs",
