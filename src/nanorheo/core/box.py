@@ -96,6 +96,17 @@ class Box:
         x[:, :2] -= L[:2] * np.floor(x[:, :2] / L[:2])
         return x
 
+    def nearest_image(self, d: np.ndarray) -> np.ndarray:
+        """The nearest periodic images of separations ``d`` (..., 3) [length] (through the z
+        faces with the Lees–Edwards offset)."""
+        d = np.array(d, dtype=np.float64)
+        n = np.floor(d[..., 2] / self.Lz + 0.5)
+        d[..., 0] -= n * self.shear_offset
+        d[..., 2] -= n * self.Lz
+        for k, length in ((0, self.Lx), (1, self.Ly)):
+            d[..., k] -= length * np.floor(d[..., k] / length + 0.5)
+        return d
+
     def unwrap(self, positions: np.ndarray, images: np.ndarray) -> np.ndarray:
         """Unwrapped positions ``x + n L`` (N, 3) [length]."""
         return positions + images * self.lengths

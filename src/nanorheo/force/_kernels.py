@@ -77,14 +77,14 @@ def pair_forces(x, L, typeid, radius, start, neigh, kind, params, rc2, shift, fo
                 delta, virial, windows, accumulate, tensor):
     """Forces (N, 3) and per-particle energies (N,) (half of each pair energy, shifted by
     ``shift[ti, tj]`` so U(r_cut) = 0) from a full neighbour list; pairs at r^2 >= ``rc2[ti, tj]``
-    are skipped. ``params`` (T, T, P): the form's parameters per type pair. Returns the smallest
-    r / (a_i + a_j) (below 1: overlapping cores). ``delta``: the Lees–Edwards offset (0: plain
-    periodic box); ``virial[i]`` = half of sum_j z_ij F_x,ij [energy], so sum(virial) = sum over
-    pairs z_ij F_x,ij (the pair part of Pi_xz V). ``windows`` (W, 3): if W > 0, z_ij is replaced
+    are skipped. ``params`` (T, T, P): the form's parameters per type pair. ``delta``: the
+    Lees–Edwards offset (0: plain periodic box); ``virial[i]`` = half of sum_j z_ij F_x,ij
+    [energy], so sum(virial) = sum over pairs z_ij F_x,ij (the pair part of Pi_xz V). ``windows`` (W, 3): if W > 0, z_ij is replaced
     by :func:`window_length` of the pair's segment (``x`` wrapped into the box along z).
     ``tensor`` (N, 6) unless empty: per-particle halves of the pair virial sum_j r_ij,a F_ij,b
     [energy] in the order xx, yy, zz, xy, xz, yz (LAMMPS' order). ``accumulate``: add to
-    forces, energy, virial and tensor instead of overwriting them."""
+    forces, energy, virial and tensor instead of overwriting them. Returns (the smallest
+    r / (a_i + a_j), the particle i where it is; -1 if no pair has radii)."""
     n = x.shape[0]
     closest = np.full(n, np.inf)
     with_tensor = tensor.shape[0] > 0
@@ -155,4 +155,7 @@ def pair_forces(x, L, typeid, radius, start, neigh, kind, params, rc2, shift, fo
                 tensor[i, 3] = txy
                 tensor[i, 4] = txz
                 tensor[i, 5] = tyz
-    return closest.min() if n else np.inf
+    if n == 0:
+        return np.inf, -1
+    i = int(np.argmin(closest))
+    return closest[i], (i if closest[i] < np.inf else -1)

@@ -35,6 +35,16 @@ def lj(r, eps, sigma):
     return u, -24.0 * eps * (2.0 * sr6 * sr6 - sr6) / r
 
 
+def lj_tail(eps, sigma, rc):
+    """The LJ integrals beyond the cutoff rc of the long-range corrections: (int r^2 U dr,
+    int r^3 dU/dr dr) from rc to infinity = (4 eps sigma^3 [x^9/9 - x^3/3],
+    4 eps sigma^3 [2 x^3 - 4 x^9/3]) with x = sigma/rc (Allen & Tildesley, section 2.8)."""
+    x3 = (sigma / rc) ** 3
+    x9 = x3 * x3 * x3
+    c = 4.0 * eps * sigma**3
+    return c * (x9 / 9.0 - x3 / 3.0), c * (2.0 * x3 - 4.0 * x9 / 3.0)
+
+
 @njit(cache=True)
 def wca(r, eps, sigma):
     """Weeks–Chandler–Andersen: LJ cut at 2^(1/6) sigma and shifted up by eps (0 beyond)."""

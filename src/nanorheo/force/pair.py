@@ -9,8 +9,10 @@
 
 Each class is one form of :mod:`nanorheo.force.formulas` (energy U(r) and dU/dr at centre
 distance r, the radii a_i, a_j of the two types); ``mode = "shift"`` shifts U so that
-U(r_cut) = 0 (the force is not shifted). The WCA forms end where their repulsion does and are
-never shifted; their ``r_cut`` may be larger than that range (then it only sizes the list).
+U(r_cut) = 0 (the force is not shifted); ``tail=True`` (LJ) adds the long-range corrections of
+energy and pressure (:meth:`Pair.tail_correction`, LAMMPS ``pair_modify tail yes``). The WCA
+forms end where their repulsion does and are never shifted; their ``r_cut`` may be larger than
+that range (then it only sizes the list).
 """
 
 from __future__ import annotations
@@ -18,7 +20,7 @@ from __future__ import annotations
 import numpy as np
 
 from nanorheo.core.errors import require
-from nanorheo.force import _kernels
+from nanorheo.force import _kernels, formulas
 
 MODES = ("shift", "none")
 
@@ -55,22 +57,29 @@ class TypePairDict(dict):
 class Pair:
     """Base of the pair forces: the form's ``kind`` and parameter names, per-type-pair ``params``
     and ``r_cut`` [length] (``default_r_cut`` for pairs not given), the neighbour list ``nlist``.
-    ``closest``: the smallest r / (a_i + a_j) of the last computation (< 1: cores overlap)."""
+    ``closest``: the smallest r / (a_i + a_j) of the last computation (< 1: cores overlap),
+    ``closest_index`` the particle where it is (-1: none). ``hard_core``: the form diverges at
+    r = a_i + a_j (the integrated colloid forms), so a pair at or inside it is an error."""
 
     kind: int
     names: tuple[str, ...]
     #: the form ends at :meth:`range` by itself (WCA): never shifted
     finite_range = False
+    hard_core = False
 
-    def __init__(self, nlist, default_r_cut: float | None = None, mode: str = "shift"):
+    def __init__(self, nlist, default_r_cut: float | None = None, mode: str = "shift",
+                 tail: bool = False):
         require(mode in MODES, f"{self.label}.mode", mode, f"must be one of {list(MODES)}")
+        require(not tail or type(self).tail_integrals is not Pair.tail_integrals,
+                f"{self.label}.tail", tail, "is available for the LJ form only")
         require(default_r_cut is None or default_r_cut > 0, f"{self.label}.default_r_cut",
                 default_r_cut, "must be > 0")
-        self.nlist, self.mode = nlist, mode
+        self.nlist, self.mode, self.tail = nlist, mode, bool(tail)
         self.default_r_cut = None if default_r_cut is None else float(default_r_cut)
         self.params = TypePairDict(f"{self.label}.params")
         self.r_cut = TypePairDict(f"{self.label}.r_cut")
         self.closest = np.inf
+        self.closest_index = -1
         self._tables = None
         self._tables_key = None
 
@@ -81,6 +90,27 @@ class Pair:
     def range(self, p: np.ndarray, ai: float, aj: float) -> float:
         """Centre distance where a finite-range form reaches zero [length]."""
         raise NotImplementedError
+
+    def tail_integrals(self, p: np.ndarray, rc: float) -> tuple[float, float]:
+        """(int r^2 U dr, int r^3 dU/dr dr) beyond the cutoff ``rc`` for parameters ``p``."""
+        raise NotImplementedError
+
+    def tail_correction(self, typeid: np.ndarray, species, volume: float) -> tuple[float, float]:
+        """(energy [energy], pressure [energy/length^3]) of the pairs beyond their cutoffs for
+        a uniform fluid (g = 1 there): U = (2 pi / V) sum_ab N_a N_b int r^2 U_ab dr and
+        P = -(2 pi / (3 V^2)) sum_ab N_a N_b int r^3 U_ab' dr; (0, 0) without ``tail``."""
+        if not self.tail:
+            return 0.0, 0.0
+        params, rc2, _ = self.tables(species)
+        counts = np.bincount(typeid, minlength=len(species)).astype(np.float64)
+        energy = virial = 0.0
+        for a in range(len(species)):
+            for b in range(len(species)):
+                if rc2[a, b] > 0.0:
+                    iu, iw = self.tail_integrals(params[a, b], float(np.sqrt(rc2[a, b])))
+                    energy += counts[a] * counts[b] * iu
+                    virial += counts[a] * counts[b] * iw
+        return (2.0 * np.pi / volume * energy, -2.0 * np.pi / (3.0 * volume**2) * virial)
 
     def energy(self, r: float, ai: float, aj: float, pair) -> tuple[float, float]:
         """(U, dU/dr) of one pair at distance ``r``, radii ``ai``, ``aj``, unshifted; ``pair``:
@@ -133,6 +163,18 @@ class Pair:
         self._tables, self._tables_key = (params, rc2, shift), key
         return self._tables
 
+    def closest_pair(self, x: np.ndarray, radius: np.ndarray, box) -> tuple[int, int, float]:
+        """(i, j, r) of the pair with the smallest r / (a_i + a_j) of the last computation
+        (indices into the state; (-1, -1, inf) if none)."""
+        i = self.closest_index
+        if i < 0:
+            return -1, -1, np.inf
+        js = self.nlist.neigh[self.nlist.start[i]:self.nlist.start[i + 1]]
+        d = box.nearest_image(x[i] - x[js])
+        r = np.sqrt((d * d).sum(axis=1))
+        k = int(np.argmin(r / (radius[i] + radius[js])))
+        return int(i), int(js[k]), float(r[k])
+
     def compute(self, x: np.ndarray, typeid: np.ndarray, radius: np.ndarray, species, box,
                 forces: np.ndarray, energy: np.ndarray, virial: np.ndarray,
                 windows: np.ndarray | None = None, accumulate: bool = False,
@@ -145,7 +187,7 @@ class Pair:
         virial tensor xx, yy, zz, xy, xz, yz as well. Returns min r / (a_i + a_j)."""
         params, rc2, shift = self.tables(species)
         self.nlist.update(x, box)
-        self.closest = _kernels.pair_forces(
+        self.closest, self.closest_index = _kernels.pair_forces(
             x, box.lengths, typeid, radius, self.nlist.start, self.nlist.neigh, self.kind,
             params, rc2, shift, forces, energy, float(box.shear_offset), virial,
             _kernels.NO_WINDOWS if windows is None else windows, accumulate,
@@ -157,6 +199,9 @@ class LJ(Pair):
     """Lennard-Jones 12-6, 4 epsilon [(sigma/r)^12 - (sigma/r)^6] (LAMMPS ``lj/cut``)."""
 
     kind, names = _kernels.KIND_LJ, ("epsilon", "sigma")
+
+    def tail_integrals(self, p, rc):
+        return formulas.lj_tail(p[0], p[1], rc)
 
 
 class WCA(Pair):
@@ -187,7 +232,7 @@ class Colloid(Pair):
     rc`` maps to ``params[(i, j)] = dict(A=A, sigma=sigma)``, ``r_cut[(i, j)] = rc`` and the
     types' radii d1/2, d2/2; ``pair_modify shift yes`` is ``mode="shift"``."""
 
-    kind, names = _kernels.KIND_COLLOID, ("A", "sigma")
+    kind, names, hard_core = _kernels.KIND_COLLOID, ("A", "sigma"), True
 
 
 class YukawaColloid(Pair):
@@ -201,4 +246,4 @@ class DLVO(Pair):
     """The report's DLVO pair: :class:`YukawaColloid` (A_yukawa, kappa) plus :class:`Colloid`
     (A_hamaker, sigma)."""
 
-    kind, names = _kernels.KIND_DLVO, ("A_yukawa", "kappa", "A_hamaker", "sigma")
+    kind, names, hard_core = _kernels.KIND_DLVO, ("A_yukawa", "kappa", "A_hamaker", "sigma"), True

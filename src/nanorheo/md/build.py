@@ -1,4 +1,5 @@
-"""Builders of colloid suspensions: random non-overlapping packings, solvent around them."""
+"""Builders of particle systems: LJ lattices and thermal velocities, random non-overlapping
+packings of colloids, solvent around them."""
 
 from __future__ import annotations
 
@@ -9,11 +10,48 @@ import numpy as np
 
 from nanorheo.core.box import Box
 from nanorheo.core.errors import SimulationError, require
+from nanorheo.core.state import Species, State
 from nanorheo.force import _kernels
 from nanorheo.nlist import _kernels as nlist_kernels
 from nanorheo.nlist.cell import Cell
 
 RANDOM_CLOSE_PACKING = 0.64
+#: the four sites of the face-centred cubic unit cell, in units of the lattice constant
+FCC_BASIS = np.array([[0.0, 0.0, 0.0], [0.5, 0.5, 0.0], [0.5, 0.0, 0.5], [0.0, 0.5, 0.5]])
+
+
+def fcc(density: float, cells) -> tuple[Box, np.ndarray]:
+    """(box, positions (4 nx ny nz, 3)) of an fcc lattice of number ``density`` [1/length^3]
+    with ``cells`` = (nx, ny, nz) unit cells of edge (4 / density)^(1/3) (LAMMPS
+    ``lattice fcc`` in reduced units, ``region box block 0 nx 0 ny 0 nz``)."""
+    require(density > 0, "density", density, "must be > 0")
+    n = np.asarray(cells, dtype=np.int64)
+    require(n.shape == (3,) and bool((n >= 1).all()), "cells", list(n.ravel()),
+            "must be three integers >= 1")
+    a = (4.0 / density) ** (1.0 / 3.0)
+    grid = np.stack(np.meshgrid(*(np.arange(k) for k in n), indexing="ij"), -1).reshape(-1, 3)
+    x = ((grid[:, None, :] + FCC_BASIS[None]) * a).reshape(-1, 3)
+    return Box(*(a * n.astype(float))), x
+
+
+def thermal_velocities(masses: np.ndarray, kT: float, seed: int = 0) -> np.ndarray:
+    """Gaussian velocities (N, 3) with zero total momentum, scaled so that
+    sum m v^2 = (3 N - 3) kT exactly (LAMMPS ``velocity create ... mom yes``)."""
+    require(kT >= 0, "kT", kT, "must be >= 0")
+    m = np.asarray(masses, dtype=np.float64)
+    v = np.random.default_rng(seed).standard_normal((len(m), 3)) / np.sqrt(m)[:, None]
+    v -= (m[:, None] * v).sum(axis=0) / m.sum()
+    twice_ke = float((m[:, None] * v * v).sum())
+    return v * math.sqrt((3 * len(m) - 3) * kT / twice_ke) if twice_ke > 0 else v
+
+
+def lj_liquid(density: float, cells, kT: float, seed: int = 0,
+              species: Species | None = None) -> State:
+    """An LJ system on an fcc lattice at ``density`` with thermal velocities at ``kT`` (melt
+    it with a run; the standard LJ benchmark is density 0.8442, kT 3.0)."""
+    box, x = fcc(density, cells)
+    sp = Species("lj") if species is None else species
+    return State(box, x, thermal_velocities(np.full(len(x), sp.mass), kT, seed), species=[sp])
 
 
 def volume_fraction(box: Box, radii: np.ndarray) -> float:
@@ -83,7 +121,7 @@ def random_packing(box: Box, radius: float, phi: float | None = None, n: int | N
     worst = np.inf
     for _ in range(max_iterations):
         nl.update(x, box)
-        closest = _kernels.pair_forces(x, box.lengths, typeid, grow, nl.start, nl.neigh,
+        closest, _ = _kernels.pair_forces(x, box.lengths, typeid, grow, nl.start, nl.neigh,
                                        _kernels.KIND_OVERLAP, overlap, cut2, no_shift, force,
                                        energy, 0.0, np.empty(n), _kernels.NO_WINDOWS, False,
                                        _kernels.NO_TENSOR)

@@ -26,7 +26,9 @@ class Integrator(IntegratorBase):
     """Advance a State by ``dt`` [time] per step with ``methods`` under the sum of ``forces``.
 
     ``constraints`` is reserved for rigid bonds (RATTLE); ``stop_overlap``: stop with a
-    SimulationError when a pair comes closer than this fraction of a_i + a_j (None: never).
+    SimulationError when a pair comes closer than this fraction of a_i + a_j, or for a
+    hard-core force (:class:`nanorheo.force.Colloid`) at or inside a_i + a_j, naming the step
+    and both particle ids (None: never).
     After each force computation: ``forces`` (N, 3) [force], ``potential_energy`` [energy],
     ``virial_xz`` = sum over pairs of z_ij F_x,ij [energy] (or the windowed flux with
     ``stress_windows``), ``closest`` = the smallest r / (a_i + a_j) seen so far; with
@@ -52,6 +54,8 @@ class Integrator(IntegratorBase):
         self.potential_energy = 0.0
         self.virial_xz = 0.0
         self._state = None
+        self._seed = 0
+        self._pending: dict[int, dict] = {}
 
     @property
     def nlist(self):
@@ -59,10 +63,13 @@ class Integrator(IntegratorBase):
         return self.force_list[0].nlist if self.force_list else None
 
     def attach(self, sim) -> None:
-        self.bind(sim.state, sim.timestep)
+        self.bind(sim.state, sim.timestep, sim.seed)
 
-    def bind(self, state, timestep: int = 0) -> None:
-        """Allocate for ``state``, let the methods select their particles, compute the forces."""
+    def bind(self, state, timestep: int = 0, seed: int | None = None) -> None:
+        """Allocate for ``state``, let the methods select their particles (stochastic ones
+        drawing from ``seed``), compute the forces, restore a checkpoint's method states."""
+        if seed is not None:
+            self._seed = int(seed)
         require(not (state.wrapped and state.box.sheared), "md.Integrator", "Lees–Edwards box",
                 "is not supported for wrapped positions yet (their wrap through the sheared "
                 "boundary comes with SLLOD)")
@@ -73,11 +80,36 @@ class Integrator(IntegratorBase):
         self._virial = np.zeros(state.N)
         self._tensor = np.zeros((state.N, 6)) if self.virial_tensor else None
         self.compute_forces(state, timestep)
+        for k, saved in self._pending.items():
+            self.methods[k].load_state_dict(saved)
+        self._pending = {}
 
     def select(self, state) -> None:
         """Let the methods select their particles (and their masses) afresh."""
         for m in self.methods:
-            m.attach(state)
+            m.attach(state, self._seed)
+
+    def reservoir_energy(self) -> float:
+        """The thermostats' and barostats' energy [energy]: kinetic + potential + this is
+        conserved by the deterministic methods."""
+        return float(sum(m.energy() for m in self.methods))
+
+    def state_dict(self) -> dict:
+        return {f"method{k}/{name}": v for k, m in enumerate(self.methods)
+                for name, v in m.state_dict().items()}
+
+    def load_state_dict(self, state: dict) -> None:
+        """Keep the methods' saved states; they are restored once the methods are bound."""
+        pending: dict[int, dict] = {}
+        for key, v in state.items():
+            if key.startswith("method") and "/" in key:
+                k, name = key[len("method"):].split("/", 1)
+                pending.setdefault(int(k), {})[name] = v
+        self._pending = pending
+        if self._state is not None:
+            for k, saved in pending.items():
+                self.methods[k].load_state_dict(saved)
+            self._pending = {}
 
     def compute_forces(self, state, timestep: int = 0) -> None:
         """Sum every force at the current positions, at the box's current offset."""
@@ -91,6 +123,12 @@ class Integrator(IntegratorBase):
                                              self.forces, self._energy, self._virial,
                                              self.stress_windows, accumulate=k > 0,
                                              tensor=self._tensor))
+            if f.hard_core and self.stop_overlap is not None and f.closest <= 1.0:
+                i, j, r = f.closest_pair(x, radius, state.box)
+                raise SimulationError(
+                    f"step {timestep}: particles {int(state.ids[i])} and {int(state.ids[j])} "
+                    f"inside their core: r = {r:.6g} <= a_i + a_j = {radius[i] + radius[j]:.6g}"
+                    f" ({f.label}); reduce md.dt or remove the overlap")
         self.closest = min(self.closest, closest)
         self.potential_energy = float(self._energy.sum())
         self.virial_xz = float(self._virial.sum())
@@ -101,17 +139,18 @@ class Integrator(IntegratorBase):
                                   f"{closest:.3g} of the contact distance)")
 
     def step(self, state, time_after: float, timestep: int = 0) -> None:
-        """One velocity-Verlet step of ``dt``, ending at ``time_after`` [time] (where the box's
-        Lees–Edwards offset is put before the forces)."""
+        """One step of ``dt``, ending at ``time_after`` [time] (where the box's Lees–Edwards
+        offset is put before the forces); stochastic methods draw the numbers of
+        ``timestep``, so each step needs its own."""
         h = self.dt
         for m in self.methods:
-            m.first_half(state, self.forces, h)
+            m.first_half(state, self.forces, h, timestep)
         if state.wrapped:
             state.box.wrap(state.positions, state.images)
         state.box.set_time(time_after)
         self.compute_forces(state, timestep)
         for m in self.methods:
-            m.second_half(state, self.forces, h)
+            m.second_half(state, self.forces, h, timestep)
 
     def advance(self, sim, timestep: int) -> None:
         self.step(sim.state, (timestep + 1) * self.dt, timestep + 1)

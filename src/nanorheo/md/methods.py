@@ -1,40 +1,235 @@
-"""Integration methods of the particle engine, each acting on the particles of a filter."""
+"""Integration methods of the particle engine, each acting on the particles of a filter.
+
+A method makes its first half of a step (before the forces at the new positions) and its second
+half (after them); :class:`nanorheo.md.Integrator` calls them. ``kT`` [energy], ``damp`` and
+``tau`` [time]. Stochastic methods draw counter-based random numbers on (seed, step, particle
+id): bit-identical for any thread count and across a restart.
+"""
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
+from nanorheo.core import rng
+from nanorheo.core.errors import require
 from nanorheo.core.filter import All
+from nanorheo.md import _kernels
 
 
-class NVE:
-    """Velocity Verlet in the microcanonical ensemble (Swope et al., J. Chem. Phys. 76, 637
-    (1982)): half a kick, a drift, (the forces at the new positions), half a kick."""
+class Method:
+    """Base: the particles of ``filter`` (default all), their masses; half kicks and drifts.
+
+    ``dof``: the degrees of freedom of the selection, 3 N - 3 when it is every particle and the
+    method conserves momentum, else 3 N. ``energy()``: the method's reservoir energy (a
+    thermostat's) for the conserved quantity; ``state_dict()``: what a checkpoint keeps."""
+
+    conserves_momentum = True
 
     def __init__(self, filter=None):
         self.filter = All() if filter is None else filter
         self._select = None
+        self._seed = 0
 
-    def attach(self, state) -> None:
+    @property
+    def label(self) -> str:
+        return type(self).__name__
+
+    def attach(self, state, seed: int = 0) -> None:
         sel = self.filter(state)
-        self._select = sel
-        m = state.masses if isinstance(sel, slice) else state.masses[sel]
+        self._select, self._seed = sel, int(seed)
+        every = isinstance(sel, slice)
+        m = state.masses if every else state.masses[sel]
+        self._m = np.ascontiguousarray(m)
         self._inv_m = 1.0 / m[:, None]
+        self._index = np.arange(state.N) if every else np.asarray(sel, dtype=np.int64)
+        n = len(self._index)
+        self.dof = max(3 * n - (3 if every and self.conserves_momentum else 0), 1)
 
-    def first_half(self, state, forces: np.ndarray, dt: float) -> None:
-        """v += (dt/2) F/m, x += dt v."""
+    def kick(self, state, forces: np.ndarray, h: float) -> None:
+        """v += h F / m."""
         sel = self._select
         if isinstance(sel, slice):  # all particles: in place, no copies
-            state.velocities += 0.5 * dt * forces * self._inv_m
-            state.positions += dt * state.velocities
+            state.velocities += h * forces * self._inv_m
         else:
-            state.velocities[sel] += 0.5 * dt * forces[sel] * self._inv_m
-            state.positions[sel] += dt * state.velocities[sel]
+            state.velocities[sel] += h * forces[sel] * self._inv_m
 
-    def second_half(self, state, forces: np.ndarray, dt: float) -> None:
-        """v += (dt/2) F/m with the forces at the new positions."""
+    def drift(self, state, h: float) -> None:
+        """x += h v."""
         sel = self._select
         if isinstance(sel, slice):
-            state.velocities += 0.5 * dt * forces * self._inv_m
+            state.positions += h * state.velocities
         else:
-            state.velocities[sel] += 0.5 * dt * forces[sel] * self._inv_m
+            state.positions[sel] += h * state.velocities[sel]
+
+    def twice_kinetic(self, state) -> float:
+        """sum m v^2 over the selection [energy]."""
+        v = state.velocities[self._select]
+        return float((self._m[:, None] * v * v).sum())
+
+    def first_half(self, state, forces: np.ndarray, dt: float, timestep: int) -> None:
+        raise NotImplementedError
+
+    def second_half(self, state, forces: np.ndarray, dt: float, timestep: int) -> None:
+        raise NotImplementedError
+
+    def energy(self) -> float:
+        return 0.0
+
+    def state_dict(self) -> dict:
+        return {}
+
+    def load_state_dict(self, state: dict) -> None:
+        """Restore what :meth:`state_dict` returned (after :meth:`attach`)."""
+
+
+class NVE(Method):
+    """Velocity Verlet in the microcanonical ensemble (Swope et al., J. Chem. Phys. 76, 637
+    (1982)): half a kick, a drift, (the forces at the new positions), half a kick."""
+
+    def first_half(self, state, forces, dt, timestep=0):
+        self.kick(state, forces, 0.5 * dt)
+        self.drift(state, dt)
+
+    def second_half(self, state, forces, dt, timestep=0):
+        self.kick(state, forces, 0.5 * dt)
+
+
+def _require_bath(label: str, kT: float, time: float, time_name: str) -> None:
+    require(kT > 0 and math.isfinite(kT), f"{label}.kT", kT, "must be > 0")
+    require(time > 0 and math.isfinite(time), f"{label}.{time_name}", time,
+            "must be > 0 (a time)")
+
+
+class Langevin(NVE):
+    """Velocity Verlet with the drag and random forces of LAMMPS ``fix langevin`` (the
+    weak-coupling form of the report: ``damp`` = 100 tau is a friction 0.01 / tau): the forces
+    are drawn after the force computation from the half-kicked velocities and act in the
+    second half kick and the next step's first (Schneider & Stoll, PRB 17, 1302 (1978))."""
+
+    conserves_momentum = False
+
+    def __init__(self, kT: float, damp: float, filter=None):
+        super().__init__(filter)
+        _require_bath("langevin", kT, damp, "damp")
+        self.kT, self.damp = float(kT), float(damp)
+        self._bath = None
+
+    def attach(self, state, seed=0):
+        super().attach(state, seed)
+        self._bath = np.zeros((len(self._index), 3))
+
+    def _total(self, forces):
+        f = forces if isinstance(self._select, slice) else forces[self._select]
+        return f + self._bath
+
+    def first_half(self, state, forces, dt, timestep=0):
+        sel = self._select
+        state.velocities[sel] += 0.5 * dt * self._total(forces) * self._inv_m
+        self.drift(state, dt)
+
+    def second_half(self, state, forces, dt, timestep=0):
+        key = rng.key(self._seed, timestep, rng.STREAM_LANGEVIN)
+        _kernels.langevin_forces(key, self._index, state.ids, state.velocities, self._m,
+                                 self.damp, self.kT, dt, self._bath)
+        state.velocities[self._select] += 0.5 * dt * self._total(forces) * self._inv_m
+
+    def state_dict(self):
+        return {"bath_forces": self._bath.copy()}
+
+    def load_state_dict(self, state):
+        if "bath_forces" in state:
+            self._bath[...] = state["bath_forces"]
+
+
+class BAOAB(Method):
+    """Langevin dynamics by BAOAB splitting (Leimkuhler & Matthews, Appl. Math. Res. Express
+    2013, 34): half kick, half drift, the exact Ornstein–Uhlenbeck step of friction 1/``damp``
+    over dt, half drift, (forces), half kick. Configurational averages are exact to O(dt^2)
+    with a small prefactor."""
+
+    conserves_momentum = False
+
+    def __init__(self, kT: float, damp: float, filter=None):
+        super().__init__(filter)
+        _require_bath("baoab", kT, damp, "damp")
+        self.kT, self.damp = float(kT), float(damp)
+
+    def first_half(self, state, forces, dt, timestep=0):
+        self.kick(state, forces, 0.5 * dt)
+        self.drift(state, 0.5 * dt)
+        key = rng.key(self._seed, timestep, rng.STREAM_LANGEVIN)
+        _kernels.ornstein_uhlenbeck(key, self._index, state.ids, state.velocities, self._m,
+                                    math.exp(-dt / self.damp), self.kT)
+        self.drift(state, 0.5 * dt)
+
+    def second_half(self, state, forces, dt, timestep=0):
+        self.kick(state, forces, 0.5 * dt)
+
+
+class NoseHoover(NVE):
+    """Nosé–Hoover chain NVT (Martyna, Klein & Tuckerman, J. Chem. Phys. 97, 2635 (1992)) with
+    the time-reversible half-step chain update of Martyna et al., Mol. Phys. 87, 1117 (1996),
+    as LAMMPS ``fix nvt`` (``tchain`` 3, one loop): masses Q_1 = dof kT tau^2,
+    Q_k = kT tau^2. The chain acts for dt/2 before the first half kick and after the second.
+    ``energy()``: sum Q_k v_k^2 / 2 + dof kT xi_1 + kT sum_(k>1) xi_k, so that kinetic +
+    potential + energy() is conserved."""
+
+    def __init__(self, kT: float, tau: float, filter=None, chain: int = 3):
+        super().__init__(filter)
+        _require_bath("nose_hoover", kT, tau, "tau")
+        require(isinstance(chain, int) and 1 <= chain <= 10, "nose_hoover.chain", chain,
+                "must be an integer in 1..10")
+        self.kT, self.tau, self.chain = float(kT), float(tau), chain
+        self.xi = np.zeros(chain)
+        self.v_xi = np.zeros(chain)
+
+    def attach(self, state, seed=0):
+        super().attach(state, seed)
+        q = np.full(self.chain, self.kT * self.tau**2)
+        q[0] *= self.dof
+        self.Q = q
+
+    def _force(self, k: int, twice_ke: float) -> float:
+        if k == 0:
+            return (twice_ke - self.dof * self.kT) / self.Q[0]
+        return (self.Q[k - 1] * self.v_xi[k - 1] ** 2 - self.kT) / self.Q[k]
+
+    def _chain(self, state, h: float) -> None:
+        """The chain over a time ``h``: v_xi from the top down, the velocities scaled by
+        exp(-h v_xi_1), xi moved, v_xi from the bottom up."""
+        vx, last = self.v_xi, self.chain - 1
+        ke2 = self.twice_kinetic(state)
+        vx[last] += 0.5 * h * self._force(last, ke2)
+        for k in range(last - 1, -1, -1):
+            e = math.exp(-0.25 * h * vx[k + 1])
+            vx[k] = (vx[k] * e + 0.5 * h * self._force(k, ke2)) * e
+        scale = math.exp(-h * vx[0])
+        state.velocities[self._select] *= scale
+        ke2 *= scale * scale
+        self.xi += h * vx
+        for k in range(last):
+            e = math.exp(-0.25 * h * vx[k + 1])
+            vx[k] = (vx[k] * e + 0.5 * h * self._force(k, ke2)) * e
+        vx[last] += 0.5 * h * self._force(last, ke2)
+
+    def first_half(self, state, forces, dt, timestep=0):
+        self._chain(state, 0.5 * dt)
+        super().first_half(state, forces, dt, timestep)
+
+    def second_half(self, state, forces, dt, timestep=0):
+        super().second_half(state, forces, dt, timestep)
+        self._chain(state, 0.5 * dt)
+
+    def energy(self):
+        return float(0.5 * (self.Q * self.v_xi**2).sum() + self.dof * self.kT * self.xi[0]
+                     + self.kT * self.xi[1:].sum())
+
+    def state_dict(self):
+        return {"xi": self.xi.copy(), "v_xi": self.v_xi.copy()}
+
+    def load_state_dict(self, state):
+        if "xi" in state:
+            self.xi[...] = state["xi"]
+            self.v_xi[...] = state["v_xi"]

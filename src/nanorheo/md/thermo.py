@@ -1,0 +1,50 @@
+"""Thermodynamic quantities of the particle engine: energies, temperature, the pressure tensor.
+
+The pressure tensor is P_ab = (sum_i m_i v_ia v_ib + sum_pairs r_ij,a F_ij,b) / V plus the tail
+pressure on the diagonal (Allen & Tildesley, section 2.4); the temperature counts 3 N - 3
+degrees of freedom (the centre of mass removed, LAMMPS' ``compute temp``).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from nanorheo.core.errors import require
+
+#: the order of the six components of symmetric tensors (LAMMPS' order)
+TENSOR_COMPONENTS = ("xx", "yy", "zz", "xy", "xz", "yz")
+_PAIRS = ((0, 0), (1, 1), (2, 2), (0, 1), (0, 2), (1, 2))
+
+
+def kinetic_tensor(state) -> np.ndarray:
+    """sum_i m_i v_ia v_ib (6,) [energy] in :data:`TENSOR_COMPONENTS` order."""
+    mv = state.masses[:, None] * state.velocities
+    v = state.velocities
+    return np.array([float(mv[:, a] @ v[:, b]) for a, b in _PAIRS])
+
+
+def thermo(state, integrator) -> dict[str, float]:
+    """Energies [energy], temperature [energy], pressure [energy/length^3] of ``state`` under
+    ``integrator`` (an :class:`nanorheo.md.Integrator` with ``virial_tensor=True``, forces
+    computed): kinetic_energy, potential_energy and pressure with the tail corrections of the
+    forces that have them, conserved = kinetic + potential + the thermostats' energy,
+    temperature 2 KE / (3 N - 3), pressure = trace / 3 and the tensor p_xx ... p_yz."""
+    require(integrator.virial_tensor, "md.Integrator.virial_tensor", False,
+            "must be True for the pressure tensor")
+    box = state.box
+    volume = box.volume
+    kinetic = kinetic_tensor(state)
+    tail_u = tail_p = 0.0
+    for f in integrator.force_list:
+        u, p = f.tail_correction(state.typeid, state.species, volume)
+        tail_u, tail_p = tail_u + u, tail_p + p
+    tensor = (kinetic + integrator.virial) / volume
+    tensor[:3] += tail_p
+    ke = 0.5 * float(kinetic[:3].sum())
+    pe = integrator.potential_energy + tail_u
+    out = {"kinetic_energy": ke, "potential_energy": pe,
+           "conserved": ke + pe + integrator.reservoir_energy(),
+           "temperature": 2.0 * ke / max(3 * state.N - 3, 1),
+           "pressure": float(tensor[:3].sum() / 3.0)}
+    out.update({f"p_{c}": float(t) for c, t in zip(TENSOR_COMPONENTS, tensor, strict=True)})
+    return out
