@@ -79,8 +79,9 @@ def pair_forces(x, L, typeid, radius, start, neigh, kind, params, rc2, shift, fo
     ``shift[ti, tj]`` so U(r_cut) = 0) from a full neighbour list; pairs at r^2 >= ``rc2[ti, tj]``
     are skipped. ``params`` (T, T, P): the form's parameters per type pair. ``delta``: the
     Lees–Edwards offset (0: plain periodic box); ``virial[i]`` = half of sum_j z_ij F_x,ij
-    [energy], so sum(virial) = sum over pairs z_ij F_x,ij (the pair part of Pi_xz V). ``windows`` (W, 3): if W > 0, z_ij is replaced
-    by :func:`window_length` of the pair's segment (``x`` wrapped into the box along z).
+    [energy], so sum(virial) = sum over pairs z_ij F_x,ij (the pair part of Pi_xz V).
+    ``windows`` (W, 3): if W > 0, z_ij is replaced by :func:`window_length` of the pair's
+    segment (``x`` wrapped into the box along z).
     ``tensor`` (N, 6) unless empty: per-particle halves of the pair virial sum_j r_ij,a F_ij,b
     [energy] in the order xx, yy, zz, xy, xz, yz (LAMMPS' order). ``accumulate``: add to
     forces, energy, virial and tensor instead of overwriting them. Returns (the smallest
