@@ -149,7 +149,7 @@ class Pair:
                     continue
                 p = self._vector(self.params[pair], pair)
                 rc = self._cut(pair)
-                self.nlist.require(rc)
+                self.nlist.require(rc, (si.name, sj.name))
                 params[i, j] = p
                 if self.finite_range:
                     reach = self.range(p, si.radius, sj.radius)
@@ -186,7 +186,7 @@ class Pair:
         (:func:`nanorheo.force._kernels.window_length`); ``tensor`` (N, 6): the per-particle
         virial tensor xx, yy, zz, xy, xz, yz as well. Returns min r / (a_i + a_j)."""
         params, rc2, shift = self.tables(species)
-        self.nlist.update(x, box)
+        self.nlist.update(x, box, typeid, species)
         self.closest, self.closest_index = _kernels.pair_forces(
             x, box.lengths, typeid, radius, self.nlist.start, self.nlist.neigh, self.kind,
             params, rc2, shift, forces, energy, float(box.shear_offset), virial,

@@ -32,8 +32,9 @@ class Cell:
         self._delta0 = 0.0
         self.builds = 0
 
-    def require(self, r_cut: float) -> None:
-        """Make the list reach at least ``r_cut`` [length] (a force's largest cutoff)."""
+    def require(self, r_cut: float, pair: tuple[str, str] | None = None) -> None:
+        """Make the list reach at least ``r_cut`` [length] (a force's largest cutoff; one
+        cutoff for every type ``pair``)."""
         require(r_cut > 0, "nlist.r_cut", r_cut, "must be > 0")
         if r_cut > self.r_cut:
             self.r_cut = float(r_cut)
@@ -43,9 +44,10 @@ class Cell:
         r = self.r_cut + self.buffer
         return np.maximum(1, np.floor(box.lengths / r)).astype(np.int64)
 
-    def update(self, x: np.ndarray, box: Box, force: bool = False) -> bool:
-        """Rebuild for wrapped positions ``x`` (N, 3) if needed; returns whether it was
-        rebuilt."""
+    def update(self, x: np.ndarray, box: Box, typeid: np.ndarray | None = None, species=None,
+               force: bool = False) -> bool:
+        """Rebuild for wrapped positions ``x`` (N, 3) if needed (one cutoff for all types:
+        ``typeid`` and ``species`` are not needed); returns whether it was rebuilt."""
         require(self.r_cut > 0, "nlist.r_cut", self.r_cut, "must be set by a force")
         delta = box.shear_offset
         if not force and self._x0 is not None and self._x0.shape == x.shape:
