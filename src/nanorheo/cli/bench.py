@@ -1,4 +1,4 @@
-"""``nanorheo bench srd | srd-colloid | fem``."""
+"""``nanorheo bench srd | srd-colloid | md | fem``."""
 
 from __future__ import annotations
 
@@ -29,7 +29,12 @@ def command(args) -> int:
         return subprocess.call([sys.executable, "-m", "nanorheo.cli", *args.argv], env=env)
     from nanorheo.bench import srd as bench
 
-    if args.solver == "srd-colloid":
+    if args.solver == "md":
+        from nanorheo.bench import md as bench_md
+
+        res = bench_md.md(args.problem, args.steps, args.threads, args.repeats, args.cells,
+                          lammps=not args.no_lammps)
+    elif args.solver == "srd-colloid":
         res = bench.srd_colloid(args.srd_steps, args.threads, args.repeats,
                                 lammps=not args.no_lammps, virtual=not args.no_virtual)
     else:

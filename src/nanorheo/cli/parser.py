@@ -62,6 +62,16 @@ def _parser() -> argparse.ArgumentParser:
                     help="no virtual particles in colloid-cut cells (as LAMMPS fix srd)")
     bc.add_argument("--json", action="store_true")
 
+    bm = bsub.add_parser("md", help="explicit-solvent MD: LJ melt or nanoparticles in solvent")
+    bm.add_argument("--problem", default="lj", help="lj (32 000-atom melt) or colloid (32 "
+                    "nanoparticles a = 5 in ~35 000 solvent atoms)")
+    bm.add_argument("--cells", type=int, default=20, help="lj: fcc cells per edge (4 n^3 atoms)")
+    bm.add_argument("--steps", type=int, default=200, help="steps per timed run")
+    bm.add_argument("--threads", type=int, default=None)
+    bm.add_argument("--repeats", type=int, default=3, help="timed repeats (median reported)")
+    bm.add_argument("--no-lammps", action="store_true", help="skip the LAMMPS runs")
+    bm.add_argument("--json", action="store_true")
+
     bf = bsub.add_parser("fem", help="FEM drag cell c = 0.125: unknowns, memory, time")
     bf.add_argument("--levels", type=int, default=3, help="uniform refinement levels")
     bf.add_argument("--maxh", type=float, default=0.2, help="mesh size of level 0")

@@ -14,6 +14,17 @@ def min_image(d, L):
 
 
 @njit(cache=True, inline="always")
+def nearest_image(d, length, half):
+    """:func:`min_image` with branches instead of a floor, for |d| < 1.5 length (wrapped
+    positions; ``half`` = length / 2): the same bits except exactly at |d| = length / 2."""
+    if d > half:
+        return d - length
+    if d < -half:
+        return d + length
+    return d
+
+
+@njit(cache=True, inline="always")
 def sheared_image(dx, dy, dz, L, delta):
     """The nearest image (ex, ey, ez) of the separation (dx, dy, dz) in a Lees–Edwards box whose
     image above (z + Lz) is displaced by ``delta`` along x, and n, the number of boxes the

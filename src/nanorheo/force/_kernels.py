@@ -10,7 +10,7 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from nanorheo.core._kernels import sheared_image
+from nanorheo.core._kernels import nearest_image, sheared_image
 from nanorheo.force import formulas
 
 KIND_WCA = 0
@@ -156,6 +156,128 @@ def pair_forces(x, L, typeid, radius, start, neigh, kind, params, rc2, shift, fo
                 tensor[i, 3] = txy
                 tensor[i, 4] = txz
                 tensor[i, 5] = tyz
+    if n == 0:
+        return np.inf, -1
+    i = int(np.argmin(closest))
+    return closest[i], (i if closest[i] < np.inf else -1)
+
+
+@njit(parallel=True, cache=True)
+def typed_pair_forces(x, L, typeid, type_radius, start, segment, neigh, kind, params, rc2, shift,
+                      forces, energy, virial, accumulate, tensor):
+    """:func:`pair_forces` (plain periodic box, no windows) over a list whose rows are grouped
+    by neighbour type (:class:`nanorheo.nlist.Multi`: the neighbours of type b of particle i
+    from ``start[i] + segment[i, b]``), so each type pair's parameters are loaded once per
+    group. Groups of a Lennard-Jones kind (LJ, or ``colloid`` between two point particles,
+    epsilon = A/144) are evaluated branch-free: every listed pair is computed without a square
+    root and its terms multiplied by 1 inside the cutoff, 0 outside; other forms skip pairs
+    beyond the cutoff. Equal to :func:`pair_forces` to rounding (tests check 1e-12); returns
+    the same (smallest r / (a_i + a_j), its particle)."""
+    n = x.shape[0]
+    ntypes = type_radius.shape[0]
+    closest = np.full(n, np.inf)
+    with_tensor = tensor.shape[0] > 0
+    hx, hy, hz = 0.5 * L[0], 0.5 * L[1], 0.5 * L[2]
+    for i in prange(n):
+        fx = 0.0
+        fy = 0.0
+        fz = 0.0
+        e = 0.0
+        w = 0.0
+        txx = 0.0
+        tyy = 0.0
+        tzz = 0.0
+        txy = 0.0
+        txz = 0.0
+        tyz = 0.0
+        ti = typeid[i]
+        ai = type_radius[ti]
+        xi, yi, zi = x[i, 0], x[i, 1], x[i, 2]
+        for b in range(ntypes):
+            lo = start[i] + segment[i, b]
+            hi = start[i] + segment[i, b + 1]
+            cut2 = rc2[ti, b]
+            if lo == hi or cut2 == 0.0:
+                continue
+            p = params[ti, b]
+            sh = shift[ti, b]
+            ab = type_radius[b]
+            if kind == KIND_LJ or (kind == KIND_COLLOID and ai == 0.0 and ab == 0.0):
+                eps = p[0] if kind == KIND_LJ else p[0] / 144.0
+                s2 = p[1] * p[1]
+                for q in range(lo, hi):
+                    j = neigh[q]
+                    dx = nearest_image(xi - x[j, 0], L[0], hx)
+                    dy = nearest_image(yi - x[j, 1], L[1], hy)
+                    dz = nearest_image(zi - x[j, 2], L[2], hz)
+                    r2 = dx * dx + dy * dy + dz * dz
+                    inside = 1.0 if r2 < cut2 else 0.0
+                    ir2 = 1.0 / r2
+                    sr2 = s2 * ir2
+                    sr6 = sr2 * sr2 * sr2
+                    g = inside * 24.0 * eps * (2.0 * sr6 * sr6 - sr6) * ir2  # -dU/dr / r
+                    fx += g * dx
+                    fy += g * dy
+                    fz += g * dz
+                    w += 0.5 * g * dx * dz
+                    e += inside * 0.5 * (4.0 * eps * (sr6 * sr6 - sr6) - sh)
+                    if with_tensor:
+                        c = 0.5 * g
+                        txx += c * dx * dx
+                        tyy += c * dy * dy
+                        tzz += c * dz * dz
+                        txy += c * dx * dy
+                        txz += c * dx * dz
+                        tyz += c * dy * dz
+                continue
+            contact = ai + ab
+            for q in range(lo, hi):
+                j = neigh[q]
+                dx = nearest_image(xi - x[j, 0], L[0], hx)
+                dy = nearest_image(yi - x[j, 1], L[1], hy)
+                dz = nearest_image(zi - x[j, 2], L[2], hz)
+                r2 = dx * dx + dy * dy + dz * dz
+                if r2 >= cut2:
+                    continue
+                r = math.sqrt(r2)
+                if contact > 0.0:
+                    closest[i] = min(closest[i], r / contact)
+                u, du = pair_energy(kind, r, ai, ab, p)
+                g = -du / r
+                fx += g * dx
+                fy += g * dy
+                fz += g * dz
+                w += 0.5 * g * dx * dz
+                e += 0.5 * (u - sh)
+                if with_tensor:
+                    c = 0.5 * g
+                    txx += c * dx * dx
+                    tyy += c * dy * dy
+                    tzz += c * dz * dz
+                    txy += c * dx * dy
+                    txz += c * dx * dz
+                    tyz += c * dy * dz
+        if not accumulate:
+            forces[i, 0] = 0.0
+            forces[i, 1] = 0.0
+            forces[i, 2] = 0.0
+            energy[i] = 0.0
+            virial[i] = 0.0
+            if with_tensor:
+                for c6 in range(6):
+                    tensor[i, c6] = 0.0
+        forces[i, 0] += fx
+        forces[i, 1] += fy
+        forces[i, 2] += fz
+        energy[i] += e
+        virial[i] += w
+        if with_tensor:
+            tensor[i, 0] += txx
+            tensor[i, 1] += tyy
+            tensor[i, 2] += tzz
+            tensor[i, 3] += txy
+            tensor[i, 4] += txz
+            tensor[i, 5] += tyz
     if n == 0:
         return np.inf, -1
     i = int(np.argmin(closest))

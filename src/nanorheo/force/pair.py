@@ -187,11 +187,18 @@ class Pair:
         virial tensor xx, yy, zz, xy, xz, yz as well. Returns min r / (a_i + a_j)."""
         params, rc2, shift = self.tables(species)
         self.nlist.update(x, box, typeid, species)
+        tensor = _kernels.NO_TENSOR if tensor is None else tensor
+        if hasattr(self.nlist, "segment") and windows is None and not box.sheared:
+            radii = np.array([s.radius for s in species])
+            self.closest, self.closest_index = _kernels.typed_pair_forces(
+                x, box.lengths, typeid, radii, self.nlist.start, self.nlist.segment,
+                self.nlist.neigh, self.kind, params, rc2, shift, forces, energy, virial,
+                accumulate, tensor)
+            return self.closest
         self.closest, self.closest_index = _kernels.pair_forces(
             x, box.lengths, typeid, radius, self.nlist.start, self.nlist.neigh, self.kind,
             params, rc2, shift, forces, energy, float(box.shear_offset), virial,
-            _kernels.NO_WINDOWS if windows is None else windows, accumulate,
-            _kernels.NO_TENSOR if tensor is None else tensor)
+            _kernels.NO_WINDOWS if windows is None else windows, accumulate, tensor)
         return self.closest
 
 

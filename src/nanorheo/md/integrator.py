@@ -94,17 +94,35 @@ class Integrator(IntegratorBase):
         conserved by the deterministic methods."""
         return float(sum(m.energy() for m in self.methods))
 
+    def _lists(self) -> list:
+        """The distinct neighbour lists of the forces that keep a state."""
+        out = []
+        for f in self.force_list:
+            if hasattr(f.nlist, "state_dict") and all(f.nlist is not o for o in out):
+                out.append(f.nlist)
+        return out
+
     def state_dict(self) -> dict:
-        return {f"method{k}/{name}": v for k, m in enumerate(self.methods)
-                for name, v in m.state_dict().items()}
+        out = {f"method{k}/{name}": v for k, m in enumerate(self.methods)
+               for name, v in m.state_dict().items()}
+        for k, nl in enumerate(self._lists()):
+            out.update({f"nlist{k}/{name}": v for name, v in nl.state_dict().items()})
+        return out
 
     def load_state_dict(self, state: dict) -> None:
         """Keep the methods' saved states; they are restored once the methods are bound."""
         pending: dict[int, dict] = {}
+        lists: dict[int, dict] = {}
         for key, v in state.items():
+            if key.startswith("nlist") and "/" in key:
+                k, name = key[len("nlist"):].split("/", 1)
+                lists.setdefault(int(k), {})[name] = v
             if key.startswith("method") and "/" in key:
                 k, name = key[len("method"):].split("/", 1)
                 pending.setdefault(int(k), {})[name] = v
+        for k, nl in enumerate(self._lists()):
+            if k in lists:
+                nl.load_state_dict(lists[k])
         self._pending = pending
         if self._state is not None:
             for k, saved in pending.items():

@@ -10,7 +10,7 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from nanorheo.core._kernels import min_image, sheared_image
+from nanorheo.core._kernels import min_image, nearest_image, sheared_image
 
 
 @njit(cache=True)
@@ -153,9 +153,10 @@ def inside_spheres(points, centers, radius, L, ncell):
 
 @njit(cache=True)
 def bin_collections(x, L, collection, ncell, cell_offset):
-    """Bin each particle in the cell grid of its collection: (indices sorted by (collection,
-    cell), stable; starts (total cells + 1) into them). ``collection`` (N,) per particle,
-    ``ncell`` (C, 3) cells per axis, ``cell_offset`` (C,) the first flat cell of each grid."""
+    """Bin each particle in the cell grid of its collection by a stable counting sort:
+    (particle indices ordered by (collection, cell), then index; starts (total cells + 1) into
+    them). ``collection`` (N,), ``ncell`` (C, 3) cells per axis, ``cell_offset`` (C + 1,) the
+    first flat cell of each grid."""
     n = x.shape[0]
     flat = np.empty(n, dtype=np.int64)
     for i in range(n):
@@ -165,77 +166,83 @@ def bin_collections(x, L, collection, ncell, cell_offset):
             m = int(x[i, d] / L[d] * ncell[c, d])
             k = k * ncell[c, d] + min(max(m, 0), ncell[c, d] - 1)
         flat[i] = cell_offset[c] + k
-    order = np.argsort(flat, kind="mergesort")
     total = cell_offset[-1]
     cstart = np.zeros(total + 1, dtype=np.int64)
     for i in range(n):
         cstart[flat[i] + 1] += 1
     for c in range(total):
         cstart[c + 1] += cstart[c]
+    fill = cstart[:-1].copy()
+    order = np.empty(n, dtype=np.int64)
+    for i in range(n):
+        order[fill[flat[i]]] = i
+        fill[flat[i]] += 1
     return order, cstart
 
 
 @njit(parallel=True, cache=True)
-def multi_neighbor_list(x, L, typeid, collection, rc2, ncell, cell_offset, reach, order,
-                        cstart):
-    """Full neighbour list (CSR, increasing j) for particles of disparate sizes, in the manner
-    of LAMMPS ``neighbor multi`` (Shire, Hanley & Stratford, Comput. Part. Mech. 8, 1 (2021)):
-    particle i of collection A searches the particles of each collection B in B's own cell
-    grid, ``reach[A, B, d]`` cells either side along axis d (the whole axis once when the
-    stencil would wrap onto itself); j is a neighbour when r^2 < ``rc2[ti, tj]`` (the list
-    cutoff of the type pair; 0: never). Grids and order from :func:`bin_collections`."""
+def multi_neighbor_rows(x, L, typeid, rc2, ncell, cell_offset, reach, order, cstart, first,
+                        capacity, rows, counts, segment):
+    """Neighbour rows for particles of disparate sizes, in the manner of LAMMPS ``neighbor
+    multi`` (Shire, Hanley & Stratford, Comput. Part. Mech. 8, 1 (2021)): particle i of type A
+    searches the particles of each type B in B's own cell grid, ``reach[A, B, d]`` cells either
+    side along axis d (the whole axis once when the stencil would wrap onto itself); j is a
+    neighbour when r^2 < ``rc2[ti, tj]`` (the list cutoff of the type pair; 0: never). Row i is
+    written to ``rows[first[i]:first[i] + capacity[i]]`` (the slot after it is scratch) in a
+    fixed order (types, cells, index), ``counts[i]`` = its full length (more than the
+    capacity: the row was cut short), ``segment[i, b]`` = where its neighbours of type b begin (``segment[i, T]`` = its length).
+    Positions wrapped into the box; grids and order from :func:`bin_collections`."""
     n = x.shape[0]
-    ncoll = ncell.shape[0]
-    counts = np.zeros(n, dtype=np.int64)
-    start = np.zeros(n + 1, dtype=np.int64)
-    neigh = np.empty(0, dtype=np.int64)
-    for phase in range(2):
-        if phase == 1:
-            for i in range(n):
-                start[i + 1] = start[i] + counts[i]
-            neigh = np.empty(start[n], dtype=np.int64)
-        for i in prange(n):
-            k = 0
-            base = start[i] if phase == 1 else 0
-            ti = typeid[i]
-            a = collection[i]
-            lo = np.empty(3, dtype=np.int64)
-            hi = np.empty(3, dtype=np.int64)
-            for b in range(ncoll):
-                if cstart[cell_offset[b + 1]] == cstart[cell_offset[b]]:
-                    continue  # no particles in this collection
-                for d in range(3):
-                    m = ncell[b, d]
-                    own = min(max(int(x[i, d] / L[d] * m), 0), m - 1)
-                    s = reach[a, b, d]
-                    if 2 * s + 1 >= m:
-                        lo[d], hi[d] = 0, m - 1
-                    else:
-                        lo[d], hi[d] = own - s, own + s
-                for cz in range(lo[2], hi[2] + 1):
-                    kz = cz % ncell[b, 2]
-                    for cy in range(lo[1], hi[1] + 1):
-                        ky = cy % ncell[b, 1]
-                        for cx in range(lo[0], hi[0] + 1):
-                            kx = cx % ncell[b, 0]
-                            c = cell_offset[b] + (kz * ncell[b, 1] + ky) * ncell[b, 0] + kx
-                            for q in range(cstart[c], cstart[c + 1]):
-                                j = order[q]
-                                if j == i:
-                                    continue
-                                cut2 = rc2[ti, typeid[j]]
-                                if cut2 == 0.0:
-                                    continue
-                                r2 = 0.0
-                                for d in range(3):
-                                    e = min_image(x[i, d] - x[j, d], L[d])
-                                    r2 += e * e
-                                if r2 < cut2:
-                                    if phase == 1:
-                                        neigh[base + k] = j
-                                    k += 1
-            if phase == 0:
-                counts[i] = k
-            else:
-                neigh[base:base + k] = np.sort(neigh[base:base + k])
-    return start, neigh
+    ntypes = ncell.shape[0]
+    half = 0.5 * L
+    xs = np.empty((n, 3))  # the positions in binned order: a cell's candidates are contiguous
+    for q in prange(n):
+        for d in range(3):
+            xs[q, d] = x[order[q], d]
+    for i in prange(n):
+        k = 0
+        base = first[i]
+        last = capacity[i]  # a spare slot past the capacity takes the rejected writes
+        ti = typeid[i]
+        xi, yi, zi = x[i, 0], x[i, 1], x[i, 2]
+        lo = np.empty(3, dtype=np.int64)
+        hi = np.empty(3, dtype=np.int64)
+        for b in range(ntypes):
+            segment[i, b] = k
+            if rc2[ti, b] == 0.0 or cstart[cell_offset[b + 1]] == cstart[cell_offset[b]]:
+                continue  # no interaction with, or no particles of, type b
+            cut2 = rc2[ti, b]
+            for d in range(3):
+                m = ncell[b, d]
+                own = min(max(int(x[i, d] / L[d] * m), 0), m - 1)
+                s = reach[ti, b, d]
+                if 2 * s + 1 >= m:
+                    lo[d], hi[d] = 0, m - 1
+                else:
+                    lo[d], hi[d] = own - s, own + s
+            for cz in range(lo[2], hi[2] + 1):
+                kz = cz % ncell[b, 2]
+                for cy in range(lo[1], hi[1] + 1):
+                    ky = cy % ncell[b, 1]
+                    row = cell_offset[b] + (kz * ncell[b, 1] + ky) * ncell[b, 0]
+                    for cx in range(lo[0], hi[0] + 1):
+                        c = row + cx % ncell[b, 0]
+                        for q in range(cstart[c], cstart[c + 1]):
+                            # branch-free: write j to the next slot, advance if it is in
+                            j = order[q]
+                            ex = nearest_image(xi - xs[q, 0], L[0], half[0])
+                            ey = nearest_image(yi - xs[q, 1], L[1], half[1])
+                            ez = nearest_image(zi - xs[q, 2], L[2], half[2])
+                            rows[base + min(k, last)] = j
+                            k += (ex * ex + ey * ey + ez * ez < cut2) & (j != i)
+        counts[i] = k
+        segment[i, ntypes] = k
+
+
+@njit(parallel=True, cache=True)
+def compact_rows(rows, first, counts, start, neigh):
+    """Copy the rows into CSR form: the neighbours of i are ``neigh[start[i]:start[i+1]]``."""
+    for i in prange(counts.shape[0]):
+        a = start[i]
+        for k in range(counts[i]):
+            neigh[a + k] = rows[first[i] + k]

@@ -19,14 +19,23 @@ class Multi:
     (2021); LAMMPS ``neighbor multi``, one collection per type). Rebuilt when a particle moved
     more than buffer/2 (``builds`` counts the rebuilds).
 
-    Forces register the cutoff of each type pair with :meth:`require`; a type's cell size is
-    the list cutoff of its own pair (or of its smallest pair if it has none). ``start``,
-    ``neigh``: the neighbours of i are ``neigh[start[i]:start[i+1]]``, in increasing index.
+    Forces register the cutoff of each type pair with :meth:`require`; a type's cells are
+    1/``subdivide`` of the list cutoff of its own pair (or of its smallest pair if it has
+    none): finer cells visit fewer candidates (a sphere's 4/3 pi r^3 against (2 + 2/s)^3 r^3).
+    ``start``, ``neigh``: the neighbours of i are ``neigh[start[i]:start[i+1]]``, grouped by type (those
+    of type b from ``start[i] + segment[i, b]``), then by cell and index: a fixed order, the
+    same for any thread count, and the per-type groups let the force kernels hoist each type
+    pair's parameters. A checkpoint keeps the positions of the last build
+    (:meth:`state_dict`), so a restart rebuilds the same list and sums in the same order.
     """
 
-    def __init__(self, buffer: float = 0.3):
+    def __init__(self, buffer: float = 0.3, subdivide: int = 2):
         require(buffer >= 0, "nlist.buffer", buffer, "must be >= 0")
-        self.buffer = float(buffer)
+        require(isinstance(subdivide, int) and 1 <= subdivide <= 4, "nlist.subdivide",
+                subdivide, "must be an integer in 1..4")
+        self.buffer, self.subdivide = float(buffer), subdivide
+        self._type_capacity = None
+        self._restore = None
         self.cutoffs: dict[tuple[str, str], float] = {}
         self.r_cut = 0.0
         self.builds = 0
@@ -62,7 +71,8 @@ class Multi:
         own = np.array([cut[a, a] if cut[a, a] > 0 else
                         (cut[a][cut[a] > 0].min() if (cut[a] > 0).any() else half)
                         for a in range(t)])
-        ncell = np.maximum(1, np.floor(box.lengths[None, :] / own[:, None])).astype(np.int64)
+        ncell = np.maximum(1, np.floor(self.subdivide * box.lengths[None, :] / own[:, None])
+                           ).astype(np.int64)
         width = box.lengths[None, :] / ncell
         reach = np.zeros((t, t, 3), dtype=np.int64)
         for a in range(t):
@@ -73,22 +83,71 @@ class Multi:
         self._tables_key = key
         return self._tables_value
 
+    def _capacity(self, typeid: np.ndarray, cut: np.ndarray, volume: float) -> np.ndarray:
+        """Row capacity per type: 1.3 x the neighbours expected in a uniform system + 16, or
+        what a previous build needed."""
+        number = np.bincount(typeid, minlength=len(cut)) / volume
+        expected = (4.0 / 3.0 * np.pi * cut**3 * number[None, :]).sum(axis=1)
+        guess = np.ceil(1.3 * expected + 16).astype(np.int64)
+        if self._type_capacity is None or len(self._type_capacity) != len(guess):
+            self._type_capacity = guess
+        return np.maximum(self._type_capacity, guess)
+
     def update(self, x: np.ndarray, box: Box, typeid: np.ndarray, species,
                force: bool = False) -> bool:
         """Rebuild for wrapped positions ``x`` (N, 3) of types ``typeid`` if needed; returns
-        whether it was rebuilt."""
+        whether it was rebuilt. After :meth:`load_state_dict` the first build is made from the
+        saved positions of the last build, so a restarted run has the very same list."""
         require(self.cutoffs, "nlist.r_cut", 0, "must be set by a force")
         require(not box.sheared, "nlist.Multi", "Lees–Edwards box",
                 "is not supported yet (comes with SLLOD)")
-        rc2, ncell, offset, reach = self._tables(species, box)
+        tables = self._tables(species, box)
+        if self._restore is not None and self._restore.shape == x.shape:
+            self._build(self._restore, box, typeid, tables)
+            self._restore = None
+            self.builds -= 1  # the continued run had built this list already
+        elif self._restore is not None:
+            self._restore = None
         if not force and self._x0 is not None and self._x0.shape == x.shape:
             moved = _kernels.max_displacement_sq(x, self._x0, box.lengths, 0.0)
             if math.sqrt(moved) < 0.5 * self.buffer:
                 return False
-        collection = np.ascontiguousarray(typeid, dtype=np.int64)
-        order, cstart = _kernels.bin_collections(x, box.lengths, collection, ncell, offset)
-        self.start, self.neigh = _kernels.multi_neighbor_list(
-            x, box.lengths, typeid, collection, rc2, ncell, offset, reach, order, cstart)
+        self._build(x, box, typeid, tables)
+        return True
+
+    def _build(self, x, box, typeid, tables) -> None:
+        rc2, ncell, offset, reach = tables
+        typeid = np.ascontiguousarray(typeid, dtype=np.int32)
+        order, cstart = _kernels.bin_collections(x, box.lengths, typeid.astype(np.int64), ncell,
+                                                 offset)
+        cap_type = self._capacity(typeid, np.sqrt(rc2), box.volume)
+        while True:
+            capacity = cap_type[typeid]
+            first = np.zeros(len(x) + 1, dtype=np.int64)
+            np.cumsum(capacity + 1, out=first[1:])  # + 1: the scratch slot of each row
+            rows = np.empty(first[-1], dtype=np.int64)
+            counts = np.empty(len(x), dtype=np.int64)
+            segment = np.empty((len(x), len(ncell) + 1), dtype=np.int64)
+            _kernels.multi_neighbor_rows(x, box.lengths, typeid, rc2, ncell, offset, reach,
+                                         order, cstart, first, capacity, rows, counts, segment)
+            over = counts > capacity
+            if not over.any():
+                break
+            for t in np.unique(typeid[over]):
+                cap_type[t] = int(1.25 * counts[typeid == t].max()) + 16
+        self._type_capacity = cap_type
+        start = np.zeros(len(x) + 1, dtype=np.int64)
+        np.cumsum(counts, out=start[1:])
+        neigh = np.empty(start[-1], dtype=np.int64)
+        _kernels.compact_rows(rows, first, counts, start, neigh)
+        self.start, self.neigh, self.segment = start, neigh, segment
         self._x0 = x.copy()
         self.builds += 1
-        return True
+
+    def state_dict(self) -> dict:
+        """The positions of the last build (a checkpoint keeps them)."""
+        return {} if self._x0 is None else {"x0": self._x0.copy()}
+
+    def load_state_dict(self, state: dict) -> None:
+        if "x0" in state:
+            self._restore = np.ascontiguousarray(state["x0"], dtype=np.float64)

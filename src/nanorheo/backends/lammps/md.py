@@ -1,0 +1,196 @@
+"""The explicit-solvent MD benchmarks run by the LAMMPS executable: the standard LJ melt and
+nanoparticles of ``pair_style colloid`` in an LJ solvent (the problems of the shared inputs
+``in.lj``, ``in.colloid_explicit_build`` and ``in.colloid_explicit``), each at a chosen
+accelerator setting (plain, ``-sf opt``, ``-sf omp``; MPI ranks and OpenMP threads).
+
+Each run does a warm-up and then ``repeats`` timed ``run`` commands in one process; the rate is
+atoms x steps / "Loop time" (setup excluded), the median of the timed runs.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import re
+import statistics
+import subprocess
+import sys
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+
+from nanorheo.backends.lammps.process import _kill_group, _launch_prefix, lammps_env
+
+_LOOP = re.compile(r"Loop time of ([0-9.eE+-]+) on (\d+) procs for (\d+) steps with (\d+) atoms")
+_MEMORY = re.compile(r"Per MPI rank memory allocation \(min/avg/max\) = "
+                     r"([0-9.]+) \| ([0-9.]+) \| ([0-9.]+) Mbytes")
+
+#: the LJ melt (LAMMPS bench/in.lj): fcc at rho* = 0.8442, lj/cut 2.5, skin 0.3, NVE from T 3
+LJ_DENSITY, LJ_CUT, LJ_SKIN, LJ_T0, LJ_EVERY = 0.8442, 2.5, 0.3, 3.0, 20
+
+#: the nanoparticle system: radius, volume fraction, solvent lattice density, NP count (fcc
+#: 2 x 2 x 2 cells), solvent atoms closer than a + 0.7 to a centre deleted, and the
+#: ``pair_style colloid`` coefficients (A, sigma, cutoff) per type pair
+NP_RADIUS, NP_PHI, NP_SOLVENT_DENSITY, NP_COUNT, NP_DELETE_GAP = 5.0, 0.25, 0.8, 32, 0.7
+NP_COEFFS = {("solvent", "solvent"): (144.0, 1.0, 3.0),
+             ("solvent", "np"): (72.0, 1.0, NP_RADIUS + 4.0),
+             ("np", "np"): (1.0, 1.0, 2 * NP_RADIUS + 2.5)}
+NP_SKIN, NP_DT, NP_TDAMP = 1.0, 0.005, 0.5
+
+
+def np_box_length(radius: float = NP_RADIUS, phi: float = NP_PHI,
+                  count: int = NP_COUNT) -> float:
+    """Edge of the cubic box holding ``count`` spheres at volume fraction ``phi``."""
+    return (count * 4.0 / 3.0 * math.pi * radius**3 / phi) ** (1.0 / 3.0)
+
+
+@dataclass(frozen=True)
+class Setting:
+    """One way to run LAMMPS on the cores: ``ranks`` MPI ranks of ``threads`` OpenMP threads,
+    accelerator ``suffix`` (None, "opt" or "omp")."""
+
+    ranks: int = 1
+    threads: int = 1
+    suffix: str | None = None
+
+    @property
+    def label(self) -> str:
+        acc = {None: "plain", "opt": "-sf opt", "omp": f"-sf omp ({self.threads} thr)"}
+        return f"{self.ranks} rank{'s' if self.ranks > 1 else ''} {acc[self.suffix]}"
+
+    def args(self) -> list[str]:
+        if self.suffix == "omp":
+            return ["-pk", "omp", str(self.threads), "-sf", "omp"]
+        return ["-sf", self.suffix] if self.suffix else []
+
+
+def settings_for(cores: int) -> list[Setting]:
+    """The settings to scan on ``cores`` cores: plain, opt and omp, ranks against threads."""
+    out = [Setting(cores, 1, None), Setting(cores, 1, "opt"), Setting(cores, 1, "omp")]
+    if cores > 1:
+        out.append(Setting(1, cores, "omp"))
+    return out
+
+
+def _repeat_block(steps: int, warmup: int, repeats: int) -> list[str]:
+    return [f"run {warmup}"] + [f"run {steps}"] * repeats
+
+
+def lj_commands(cells: int, steps: int, warmup: int = 50, repeats: int = 3) -> list[str]:
+    """The LJ melt of ``4 cells^3`` atoms (the shared ``in.lj``)."""
+    return ["units lj", "atom_style atomic", f"lattice fcc {LJ_DENSITY}",
+            f"region box block 0 {cells} 0 {cells} 0 {cells}", "create_box 1 box",
+            "create_atoms 1 box", "mass 1 1.0", f"velocity all create {LJ_T0} 87287 loop geom",
+            f"pair_style lj/cut {LJ_CUT}", f"pair_coeff 1 1 1.0 1.0 {LJ_CUT}",
+            f"neighbor {LJ_SKIN} bin", f"neigh_modify delay 0 every {LJ_EVERY} check no",
+            "fix 1 all nve", "thermo 100", *_repeat_block(steps, warmup, repeats)]
+
+
+def _colloid_pair_commands() -> list[str]:
+    d = 2 * NP_RADIUS
+    diam = {"solvent": 0.0, "np": d}
+    num = {"solvent": 1, "np": 2}
+    out = [f"pair_style colloid {NP_COEFFS[('np', 'np')][2]}"]
+    for (a, b), (A, sigma, rc) in NP_COEFFS.items():
+        out.append(f"pair_coeff {num[a]} {num[b]} {A} {sigma} {diam[a]} {diam[b]} {rc}")
+    return out + ["pair_modify shift yes", f"neighbor {NP_SKIN} multi",
+                  "neigh_modify delay 0 every 1 check yes one 5000", "comm_modify mode multi"]
+
+
+def np_build_commands(data: str, seed: int = 9137, equilibrate: int = 1000) -> list[str]:
+    """Build the nanoparticle system (the shared ``in.colloid_explicit_build``): NPs on an fcc
+    lattice, solvent on an fcc lattice with the atoms near an NP deleted, a capped Langevin
+    start, NVT at T = 1; written to the data file ``data``."""
+    L = np_box_length()
+    vol = 4.0 / 3.0 * math.pi * NP_RADIUS**3
+    return ["units lj", "atom_style atomic", "dimension 3", "boundary p p p",
+            f"region box block 0 {L!r} 0 {L!r} 0 {L!r}", "create_box 2 box",
+            f"lattice fcc {4.0 / (L / 2.0) ** 3!r} origin 0.25 0.25 0.25", "create_atoms 2 box",
+            f"lattice fcc {NP_SOLVENT_DENSITY}", "create_atoms 1 box", "mass 1 1.0",
+            f"mass 2 {vol!r}", "group sol type 1", "group np type 2",
+            *_colloid_pair_commands(),
+            f"delete_atoms overlap {NP_RADIUS + NP_DELETE_GAP} sol np",
+            f"velocity all create 1.0 {seed} dist gaussian mom yes loop geom",
+            f"timestep {NP_DT}", "fix lim all nve/limit 0.05",
+            f"fix lang all langevin 1.0 1.0 0.5 {seed}", "thermo 200", "run 200", "unfix lim",
+            "unfix lang", f"fix 1 all nvt temp 1.0 1.0 {NP_TDAMP}", f"run {equilibrate}",
+            "reset_timestep 0", f"write_data {data} nocoeff"]
+
+
+def np_run_commands(data: str, steps: int, warmup: int = 50, repeats: int = 3) -> list[str]:
+    """Run the built nanoparticle system (the shared ``in.colloid_explicit``): NVT at T = 1."""
+    return ["units lj", "atom_style atomic", "dimension 3", f"read_data {data}",
+            *_colloid_pair_commands(), f"timestep {NP_DT}",
+            f"fix 1 all nvt temp 1.0 1.0 {NP_TDAMP}", "thermo 100",
+            *_repeat_block(steps, warmup, repeats)]
+
+
+def lmp_executable() -> str:
+    """The ``lmp`` of the pip ``lammps`` wheel (beside the interpreter), else on PATH."""
+    here = Path(sys.executable).parent / "lmp"
+    return str(here) if here.is_file() else "lmp"
+
+
+def run_commands(commands: list[str], setting: Setting, workdir: str | Path,
+                 timeout: float = 3600) -> str:
+    """Run ``commands`` with ``setting`` in ``workdir``; returns the log text."""
+    workdir = Path(workdir)
+    (workdir / "in.nanorheo").write_text("\n".join(commands) + "\n")
+    cmd = (_launch_prefix(setting.ranks) + [lmp_executable(), "-in", "in.nanorheo", "-log",
+                                            "log.lammps", "-screen", "none", "-nocite",
+                                            *setting.args()])
+    env = lammps_env()
+    env["OMP_NUM_THREADS"] = str(setting.threads)
+    proc = subprocess.Popen(cmd, cwd=workdir, env=env, stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, stdin=subprocess.DEVNULL, text=True,
+                            start_new_session=True)
+    try:
+        _, err = proc.communicate(timeout=timeout)
+    except subprocess.TimeoutExpired:
+        _kill_group(proc)
+        raise TimeoutError(f"LAMMPS exceeded {timeout} s: {' '.join(cmd)}") from None
+    log = (workdir / "log.lammps").read_text() if (workdir / "log.lammps").exists() else ""
+    if proc.returncode != 0:
+        tail = "\n".join(log.splitlines()[-15:])
+        raise RuntimeError(f"LAMMPS failed (rc={proc.returncode}): {' '.join(cmd)}\n{tail}\n"
+                           f"{err[-2000:]}")
+    return log
+
+
+def timed_rates(log: str) -> dict:
+    """From a log of a warm-up run and timed runs: the median atom-steps/s of the timed runs,
+    all of them, the atom count and the largest per-rank memory [MiB]."""
+    loops = [(float(t), int(p), int(s), int(n)) for t, p, s, n in _LOOP.findall(log)]
+    if len(loops) < 2:
+        raise RuntimeError("LAMMPS log has no timed runs")
+    rates = [n * s / t for t, _, s, n in loops[1:]]
+    memory = [float(m[2]) for m in _MEMORY.findall(log)]
+    return {"atom_steps_per_s": statistics.median(rates), "all_atom_steps_per_s": rates,
+            "atoms": loops[-1][3], "memory_mib_per_rank": max(memory) if memory else None,
+            "ranks": loops[-1][1]}
+
+
+def np_data_file(cache: str | Path | None = None) -> Path:
+    """The built nanoparticle data file, made once (about a minute) and cached."""
+    folder = Path(cache or os.environ.get("NANORHEO_CACHE",
+                                          Path.home() / ".cache" / "nanorheo")) / "lammps"
+    folder.mkdir(parents=True, exist_ok=True)
+    path = folder / "data.colloid_explicit"
+    if not path.exists():
+        with tempfile.TemporaryDirectory(prefix="nanorheo-lammps-") as tmp:
+            run_commands(np_build_commands("data.colloid_explicit"), Setting(1, 1, None), tmp)
+            (Path(tmp) / "data.colloid_explicit").replace(path)
+    return path
+
+
+def benchmark(problem: str, setting: Setting, steps: int, repeats: int = 3,
+              cells: int = 20) -> dict:
+    """Time ``problem`` ("lj": the melt of 4 cells^3 atoms; "colloid": the nanoparticle
+    system) at ``setting``; the rate and memory of :func:`timed_rates`."""
+    with tempfile.TemporaryDirectory(prefix="nanorheo-lammps-") as tmp:
+        if problem == "lj":
+            commands = lj_commands(cells, steps, repeats=repeats)
+        else:
+            commands = np_run_commands(str(np_data_file()), steps, repeats=repeats)
+        out = timed_rates(run_commands(commands, setting, tmp))
+    return {**out, "setting": setting.label}
