@@ -190,7 +190,8 @@ def multi_neighbor_rows(x, L, typeid, rc2, ncell, cell_offset, reach, order, cst
     neighbour when r^2 < ``rc2[ti, tj]`` (the list cutoff of the type pair; 0: never). Row i is
     written to ``rows[first[i]:first[i] + capacity[i]]`` (the slot after it is scratch) in a
     fixed order (types, cells, index), ``counts[i]`` = its full length (more than the
-    capacity: the row was cut short), ``segment[i, b]`` = where its neighbours of type b begin (``segment[i, T]`` = its length).
+    capacity: the row was cut short), ``segment[i, b]`` = where its neighbours of type b
+    begin (``segment[i, T]`` = its length).
     Positions wrapped into the box; grids and order from :func:`bin_collections`."""
     n = x.shape[0]
     ntypes = ncell.shape[0]

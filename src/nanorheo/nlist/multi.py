@@ -22,10 +22,10 @@ class Multi:
     Forces register the cutoff of each type pair with :meth:`require`; a type's cells are
     1/``subdivide`` of the list cutoff of its own pair (or of its smallest pair if it has
     none): finer cells visit fewer candidates (a sphere's 4/3 pi r^3 against (2 + 2/s)^3 r^3).
-    ``start``, ``neigh``: the neighbours of i are ``neigh[start[i]:start[i+1]]``, grouped by type (those
-    of type b from ``start[i] + segment[i, b]``), then by cell and index: a fixed order, the
-    same for any thread count, and the per-type groups let the force kernels hoist each type
-    pair's parameters. A checkpoint keeps the positions of the last build
+    ``start``, ``neigh``: the neighbours of i are ``neigh[start[i]:start[i+1]]``, grouped by
+    type (those of type b from ``start[i] + segment[i, b]``), then by cell and index: a fixed
+    order, the same for any thread count, and the per-type groups let the force kernels hoist
+    each type pair's parameters. A checkpoint keeps the positions of the last build
     (:meth:`state_dict`), so a restart rebuilds the same list and sums in the same order.
     """
 
