@@ -91,6 +91,29 @@ def test_nose_hoover_holds_temperature_and_conserves_its_energy():
     assert method.dof == 3 * n - 3
 
 
+def test_npt_conserves_its_energy_to_order_dt2_and_holds_pressure_and_temperature():
+    """MTK NPT of the LJ liquid (256 atoms from rho 0.8, kT 1, P 1, tau 0.5, tau_p 2): kinetic
+    + potential + chains + barostat + P V stays within 3e-3 eps per particle over 10 tau at
+    dt = 0.005 and its spread shrinks as dt^2 (order 1.5..3; 1.9 measured); the box moves; mean
+    temperature within 3 % and mean pressure within 0.3 (about 5 block errors) of the bath."""
+    spread = []
+    for dt in (0.005, 0.0025):
+        method = md.methods.NPT(kT=1.0, pressure=1.0, tau=0.5, tau_p=2.0)
+        sim, integ = _lj_sim(method, cells=(4, 4, 4), density=0.8, dt=dt)
+        v0 = sim.state.box.volume
+        t0 = thermo(sim.state, integ)
+        series = _energy_series(sim, integ, 20, int(0.5 / dt))
+        dev = np.array([s["conserved"] - t0["conserved"] for s in series]) / sim.state.N
+        spread.append(dev.std())
+        assert np.abs(dev).max() < 3e-3 * (dt / 0.005) ** 2
+        assert abs(sim.state.box.volume / v0 - 1) > 0.01
+        if dt == 0.005:
+            late = _energy_series(sim, integ, 40, 100)
+            assert np.mean([s["temperature"] for s in late]) == pytest.approx(1.0, rel=0.03)
+            assert np.mean([s["pressure"] for s in late]) == pytest.approx(1.0, abs=0.3)
+    assert 1.5 < math.log2(spread[0] / spread[1]) < 3.0
+
+
 def _free_particles(n=20000, kT=0.0):
     box = Box(30.0, 30.0, 30.0)
     x = np.random.default_rng(0).random((n, 3)) * 30.0
@@ -135,11 +158,14 @@ def test_langevin_on_a_filter_leaves_the_others_alone():
 
 
 @pytest.mark.parametrize("cls", [md.methods.Langevin, md.methods.BAOAB,
-                                 md.methods.NoseHoover])
+                                 md.methods.NoseHoover, md.methods.NPT])
 def test_thermostatted_runs_are_bit_identical_for_threads_and_restart(cls, tmp_path):
-    """Langevin, BAOAB and Nosé–Hoover on the LJ liquid: 1 and 2 threads give the same bits, and
-    40 steps equal 20 + (a checkpoint loaded into a new simulation) + 20."""
-    kw = dict(kT=1.0, tau=0.5) if cls is md.methods.NoseHoover else dict(kT=1.0, damp=0.5)
+    """Langevin, BAOAB, Nosé–Hoover and NPT on the LJ liquid: 1 and 2 threads give the same
+    bits, and 40 steps equal 20 + (a checkpoint loaded into a new simulation) + 20 (NPT: the
+    box too)."""
+    kw = {md.methods.NoseHoover: dict(kT=1.0, tau=0.5),
+          md.methods.NPT: dict(kT=1.0, pressure=2.0, tau=0.5, tau_p=0.5)}.get(
+              cls, dict(kT=1.0, damp=0.5))
 
     def run(threads, split):
         sim, _ = _lj_sim(cls(**kw), threads=threads, cells=(3, 3, 3))
@@ -157,6 +183,7 @@ def test_thermostatted_runs_are_bit_identical_for_threads_and_restart(cls, tmp_p
     for s in (b, c):
         assert np.array_equal(a.positions, s.positions)
         assert np.array_equal(a.velocities, s.velocities)
+        assert a.box.lengths.tolist() == s.box.lengths.tolist()
 
 
 def test_tail_corrections_are_the_textbook_formulas():
@@ -208,11 +235,22 @@ def test_pairs_inside_their_core_stop_the_run_naming_both_ids():
         sim.run(200, progress=False)
 
 
+def _npt_without_virial():
+    st = lj_liquid(0.8, (3, 3, 3), 1.0)
+    sim = Simulation(st, seed=1)
+    sim.operations.integrator = md.Integrator(
+        0.005, methods=[md.methods.NPT(kT=1.0, pressure=0.1, tau=1.0, tau_p=1.0)],
+        forces=[_lj()])
+    sim.run(0)
+
+
 @pytest.mark.parametrize("make,message", [
     (lambda: md.methods.Langevin(kT=0.0, damp=1.0), "langevin.kT = 0.0: must be > 0"),
     (lambda: md.methods.BAOAB(kT=1.0, damp=-1.0), "baoab.damp = -1.0: must be > 0"),
     (lambda: md.methods.NoseHoover(kT=1.0, tau=0.0), "nose_hoover.tau = 0.0: must be > 0"),
     (lambda: md.methods.NoseHoover(kT=1.0, tau=1.0, chain=0), "nose_hoover.chain = 0"),
+    (lambda: md.methods.NPT(kT=1.0, pressure=0.1, tau=1.0, tau_p=0.0), "npt.tau_p = 0.0"),
+    (lambda: _npt_without_virial(), r"needs md.Integrator\(virial_tensor=True\)"),
     (lambda: force.Colloid(nlist.Cell(), tail=True), "colloid.tail = True: is available for"),
 ])
 def test_method_and_force_input_errors(make, message):

@@ -28,6 +28,8 @@ def save(path: str | Path, sim, fingerprint: str = "") -> None:
         "wall_time": np.array(sim.wall_time),
         "positions": st.positions, "velocities": st.velocities, "images": st.images,
         "ids": st.ids, "typeid": st.typeid,
+        "box_lengths": np.array([st.box.Lx, st.box.Ly, st.box.Lz]) if st.box is not None
+        else np.zeros(0),
     }
     for name, op in sim.operations.named().items():
         for k, v in op.state_dict().items():
@@ -48,6 +50,8 @@ def load(path: str | Path, sim, fingerprint: str = "") -> None:
         st = sim.state
         for name in ("positions", "velocities", "images", "ids", "typeid"):
             setattr(st, name, np.ascontiguousarray(data[name]))
+        if "box_lengths" in data.files and len(data["box_lengths"]) == 3:  # NPT moves them
+            st.box.Lx, st.box.Ly, st.box.Lz = (float(v) for v in data["box_lengths"])
         sim.timestep = int(data["timestep"])
         sim.seed = int(data["seed"])
         sim.wall_time = float(data["wall_time"])

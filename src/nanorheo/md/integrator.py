@@ -88,6 +88,10 @@ class Integrator(IntegratorBase):
         """Let the methods select their particles (and their masses) afresh."""
         for m in self.methods:
             m.attach(state, self._seed)
+            if getattr(m, "needs_virial", False):
+                require(self.virial_tensor, f"md.methods.{m.label}", "virial_tensor=False",
+                        "needs md.Integrator(virial_tensor=True) for the pressure")
+                m.integrator = self
 
     def reservoir_energy(self) -> float:
         """The thermostats' and barostats' energy [energy]: kinetic + potential + this is

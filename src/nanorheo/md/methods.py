@@ -168,68 +168,186 @@ class BAOAB(Method):
         self.kick(state, forces, 0.5 * dt)
 
 
-class NoseHoover(NVE):
-    """Nosé–Hoover chain NVT (Martyna, Klein & Tuckerman, J. Chem. Phys. 97, 2635 (1992)) with
-    the time-reversible half-step chain update of Martyna et al., Mol. Phys. 87, 1117 (1996),
-    as LAMMPS ``fix nvt`` (``tchain`` 3, one loop): masses Q_1 = dof kT tau^2,
-    Q_k = kT tau^2. The chain acts for dt/2 before the first half kick and after the second.
-    ``energy()``: sum Q_k v_k^2 / 2 + dof kT xi_1 + kT sum_(k>1) xi_k, so that kinetic +
-    potential + energy() is conserved."""
+class Chain:
+    """A Nosé–Hoover chain of ``length`` thermostats at ``kT`` with period ``tau`` on ``dof``
+    degrees of freedom (Martyna, Klein & Tuckerman, J. Chem. Phys. 97, 2635 (1992)): masses
+    Q_1 = dof kT tau^2, Q_k = kT tau^2; the time-reversible half-step update of Martyna et al.,
+    Mol. Phys. 87, 1117 (1996) (LAMMPS ``fix nvt``, one loop)."""
 
-    def __init__(self, kT: float, tau: float, filter=None, chain: int = 3):
-        super().__init__(filter)
-        _require_bath("nose_hoover", kT, tau, "tau")
-        require(isinstance(chain, int) and 1 <= chain <= 10, "nose_hoover.chain", chain,
-                "must be an integer in 1..10")
-        self.kT, self.tau, self.chain = float(kT), float(tau), chain
-        self.xi = np.zeros(chain)
-        self.v_xi = np.zeros(chain)
-
-    def attach(self, state, seed=0):
-        super().attach(state, seed)
-        q = np.full(self.chain, self.kT * self.tau**2)
-        q[0] *= self.dof
-        self.Q = q
+    def __init__(self, dof: int, kT: float, tau: float, length: int = 3):
+        self.dof, self.kT, self.length = dof, kT, length
+        self.Q = np.full(length, kT * tau**2)
+        self.Q[0] *= dof
+        self.xi = np.zeros(length)
+        self.v_xi = np.zeros(length)
 
     def _force(self, k: int, twice_ke: float) -> float:
         if k == 0:
             return (twice_ke - self.dof * self.kT) / self.Q[0]
         return (self.Q[k - 1] * self.v_xi[k - 1] ** 2 - self.kT) / self.Q[k]
 
-    def _chain(self, state, h: float) -> None:
-        """The chain over a time ``h``: v_xi from the top down, the velocities scaled by
-        exp(-h v_xi_1), xi moved, v_xi from the bottom up."""
-        vx, last = self.v_xi, self.chain - 1
-        ke2 = self.twice_kinetic(state)
-        vx[last] += 0.5 * h * self._force(last, ke2)
+    def advance(self, twice_ke: float, h: float) -> float:
+        """The chain over a time ``h`` for a system of kinetic energy ``twice_ke`` / 2: v_xi
+        from the top down, xi moved, v_xi from the bottom up; returns the factor
+        exp(-h v_xi_1) by which the system's velocities are to be scaled."""
+        vx, last = self.v_xi, self.length - 1
+        vx[last] += 0.5 * h * self._force(last, twice_ke)
         for k in range(last - 1, -1, -1):
             e = math.exp(-0.25 * h * vx[k + 1])
-            vx[k] = (vx[k] * e + 0.5 * h * self._force(k, ke2)) * e
+            vx[k] = (vx[k] * e + 0.5 * h * self._force(k, twice_ke)) * e
         scale = math.exp(-h * vx[0])
-        state.velocities[self._select] *= scale
-        ke2 *= scale * scale
+        twice_ke *= scale * scale
         self.xi += h * vx
         for k in range(last):
             e = math.exp(-0.25 * h * vx[k + 1])
-            vx[k] = (vx[k] * e + 0.5 * h * self._force(k, ke2)) * e
-        vx[last] += 0.5 * h * self._force(last, ke2)
+            vx[k] = (vx[k] * e + 0.5 * h * self._force(k, twice_ke)) * e
+        vx[last] += 0.5 * h * self._force(last, twice_ke)
+        return scale
+
+    def energy(self) -> float:
+        """sum Q_k v_k^2 / 2 + dof kT xi_1 + kT sum_(k>1) xi_k [energy]."""
+        return float(0.5 * (self.Q * self.v_xi**2).sum() + self.dof * self.kT * self.xi[0]
+                     + self.kT * self.xi[1:].sum())
+
+    def state_dict(self, prefix: str = "") -> dict:
+        return {f"{prefix}xi": self.xi.copy(), f"{prefix}v_xi": self.v_xi.copy()}
+
+    def load_state_dict(self, state: dict, prefix: str = "") -> None:
+        if f"{prefix}xi" in state:
+            self.xi[...] = state[f"{prefix}xi"]
+            self.v_xi[...] = state[f"{prefix}v_xi"]
+
+
+def _require_chain(label: str, chain) -> None:
+    require(isinstance(chain, int) and 1 <= chain <= 10, f"{label}.chain", chain,
+            "must be an integer in 1..10")
+
+
+class NoseHoover(NVE):
+    """Nosé–Hoover chain NVT (:class:`Chain`, as LAMMPS ``fix nvt`` with ``tchain`` 3) on the
+    particles of the filter: the chain acts for dt/2 before the first half kick and after the
+    second. ``energy()`` is the chain's, so kinetic + potential + energy() is conserved."""
+
+    def __init__(self, kT: float, tau: float, filter=None, chain: int = 3):
+        super().__init__(filter)
+        _require_bath("nose_hoover", kT, tau, "tau")
+        _require_chain("nose_hoover", chain)
+        self.kT, self.tau, self.length = float(kT), float(tau), chain
+        self.chain: Chain | None = None
+
+    def attach(self, state, seed=0):
+        super().attach(state, seed)
+        self.chain = Chain(self.dof, self.kT, self.tau, self.length)
+
+    def _thermostat(self, state, h):
+        state.velocities[self._select] *= self.chain.advance(self.twice_kinetic(state), h)
 
     def first_half(self, state, forces, dt, timestep=0):
-        self._chain(state, 0.5 * dt)
+        self._thermostat(state, 0.5 * dt)
         super().first_half(state, forces, dt, timestep)
 
     def second_half(self, state, forces, dt, timestep=0):
         super().second_half(state, forces, dt, timestep)
-        self._chain(state, 0.5 * dt)
+        self._thermostat(state, 0.5 * dt)
 
     def energy(self):
-        return float(0.5 * (self.Q * self.v_xi**2).sum() + self.dof * self.kT * self.xi[0]
-                     + self.kT * self.xi[1:].sum())
+        return self.chain.energy()
 
     def state_dict(self):
-        return {"xi": self.xi.copy(), "v_xi": self.v_xi.copy()}
+        return self.chain.state_dict()
 
     def load_state_dict(self, state):
-        if "xi" in state:
-            self.xi[...] = state["xi"]
-            self.v_xi[...] = state["v_xi"]
+        self.chain.load_state_dict(state)
+
+
+def _sinhc(x: float) -> float:
+    """sinh(x) / x, by its series near 0."""
+    return math.sinh(x) / x if abs(x) > 1e-4 else 1.0 + x * x / 6.0 * (1.0 + x * x / 20.0)
+
+
+class NPT(Method):
+    """Isotropic NPT of Martyna, Tobias & Klein (J. Chem. Phys. 101, 4177 (1994)) in the
+    time-reversible factorisation of Tuckerman et al. (J. Phys. A 39, 5629 (2006)), as LAMMPS
+    ``fix npt ... iso``: the box edges scale by exp(eps), the barostat momentum p_eps (mass
+    W = (dof + 3) kT tau_p^2) is driven by G = (1 + 3/dof) sum m v^2 + sum r.F - 3 V P, and
+    Nosé–Hoover chains of period ``tau`` hold the particles and the barostat at ``kT``. Acts on
+    every particle; the forces' tail corrections enter the pressure. ``energy()`` = the chains'
+    + p_eps^2 / (2 W) + P V, so kinetic + potential + energy() is conserved."""
+
+    conserves_momentum = True
+    needs_virial = True
+
+    def __init__(self, kT: float, pressure: float, tau: float, tau_p: float, chain: int = 3):
+        super().__init__(None)
+        _require_bath("npt", kT, tau, "tau")
+        require(tau_p > 0 and math.isfinite(tau_p), "npt.tau_p", tau_p, "must be > 0 (a time)")
+        require(math.isfinite(pressure), "npt.pressure", pressure, "must be finite")
+        _require_chain("npt", chain)
+        self.kT, self.pressure, self.tau, self.tau_p = float(kT), float(pressure), tau, tau_p
+        self.length = chain
+        self.p_eps = 0.0
+        self.integrator = None
+
+    def attach(self, state, seed=0):
+        super().attach(state, seed)
+        self.W = (self.dof + 3) * self.kT * self.tau_p**2
+        self.particles = Chain(self.dof, self.kT, self.tau, self.length)
+        self.barostat = Chain(1, self.kT, self.tau, self.length)
+        self._alpha = 1.0 + 3.0 / self.dof
+
+    def _drive(self, state) -> float:
+        """G = (1 + 3/dof) sum m v^2 + sum r.F (+ the tail virial) - 3 V P [energy]."""
+        box = state.box
+        integ = self.integrator
+        virial = float(integ.virial[:3].sum())
+        for f in integ.force_list:
+            virial += 3.0 * box.volume * f.tail_correction(state.typeid, state.species,
+                                                            box.volume)[1]
+        return (self._alpha * self.twice_kinetic(state) + virial
+                - 3.0 * box.volume * self.pressure)
+
+    def _thermostats(self, state, h):
+        state.velocities *= self.particles.advance(self.twice_kinetic(state), h)
+        self.p_eps *= self.barostat.advance(self.p_eps**2 / self.W, h)
+
+    def _kick(self, state, forces, h):
+        a = self._alpha * self.p_eps / self.W * h
+        state.velocities *= math.exp(-a)
+        state.velocities += (h * math.exp(-0.5 * a) * _sinhc(0.5 * a)) * forces * self._inv_m
+
+    def _drift(self, state, dt):
+        b = self.p_eps / self.W * dt
+        grow = math.exp(b)
+        state.positions *= grow
+        state.positions += (dt * math.exp(0.5 * b) * _sinhc(0.5 * b)) * state.velocities
+        box = state.box
+        box.Lx, box.Ly, box.Lz = box.Lx * grow, box.Ly * grow, box.Lz * grow
+
+    def first_half(self, state, forces, dt, timestep=0):
+        h = 0.5 * dt
+        self._thermostats(state, h)
+        self.p_eps += h * self._drive(state)
+        self._kick(state, forces, h)
+        self._drift(state, dt)
+
+    def second_half(self, state, forces, dt, timestep=0):
+        h = 0.5 * dt
+        self._kick(state, forces, h)
+        self.p_eps += h * self._drive(state)
+        self._thermostats(state, h)
+
+    def energy(self):
+        box_energy = self.p_eps**2 / (2.0 * self.W)
+        volume = self.integrator._state.box.volume
+        return (self.particles.energy() + self.barostat.energy() + box_energy
+                + self.pressure * volume)
+
+    def state_dict(self):
+        return {"p_eps": np.array(self.p_eps), **self.particles.state_dict("particles_"),
+                **self.barostat.state_dict("barostat_")}
+
+    def load_state_dict(self, state):
+        if "p_eps" in state:
+            self.p_eps = float(state["p_eps"])
+            self.particles.load_state_dict(state, "particles_")
+            self.barostat.load_state_dict(state, "barostat_")
