@@ -1,4 +1,4 @@
-"""``nanorheo validate srd | srd-colloid | fem``."""
+"""``nanorheo validate srd | srd-colloid | fem | md``."""
 
 from __future__ import annotations
 
@@ -21,6 +21,10 @@ def command(args) -> int:
         from nanorheo.validate import fem as validate_fem
 
         checks = validate_fem.run_all(threads=args.threads, only=only, echo=echo)
+    elif args.solver == "md":
+        from nanorheo.validate import md as validate_md
+
+        checks = validate_md.run_all(threads=args.threads, only=only, echo=echo)
     elif args.solver == "srd-colloid":
         checks = validate_srd_colloid.run_all(threads=args.threads, only=only, long=args.long,
                                               echo=echo)

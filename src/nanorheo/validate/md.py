@@ -1,0 +1,129 @@
+"""``nanorheo validate md``: the explicit-solvent MD engine on LJ liquids — energy drift of NVE
+over 1e5 steps, thermostats holding T, and the NPT density at the report's solvent state point
+against LAMMPS ``fix npt``."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+
+import numpy as np
+
+from nanorheo.analysis.blocks import block_mean
+from nanorheo.validate.checks import Check, run_checks
+
+#: LAMMPS ``fix npt`` at T = 1, P = 0.1 for ``lj/cut 3.0`` without tail corrections (quoted by
+#: issue 23): density [1/sigma^3] ± error and U/N [epsilon]
+LAMMPS_NPT_DENSITY = (0.657, 0.001)
+LAMMPS_NPT_ENERGY = -4.39
+
+
+def _simulation(method, cells: int, density: float, kT: float, r_cut: float = 2.5,
+                mode: str = "shift", seed: int = 1, threads: int | None = None):
+    from nanorheo import Simulation, force, md, nlist
+    from nanorheo.md.build import lj_liquid
+
+    state = lj_liquid(density, (cells, cells, cells), kT, seed=seed)
+    lj = force.LJ(nlist.Multi(buffer=0.3), default_r_cut=r_cut, mode=mode)
+    lj.params[("lj", "lj")] = dict(epsilon=1.0, sigma=1.0)
+    integ = md.Integrator(0.005, methods=[method], forces=[lj], virial_tensor=True)
+    sim = Simulation(state, seed=seed, threads=threads)
+    sim.operations.integrator = integ
+    return sim, integ
+
+
+def _series(sim, integ, blocks: int, steps: int) -> list[dict]:
+    from nanorheo.md.thermo import thermo
+
+    out = []
+    for _ in range(blocks):
+        sim.run(steps, progress=False)
+        out.append(thermo(sim.state, integ))
+    return out
+
+
+def nve_drift(threads=None, steps: int = 100_000) -> Check:
+    """NVE of an LJ liquid (864 atoms, rc 2.5 shifted, melted at kT ~ 0.7, dt 0.005): the
+    drift of the conserved energy over ``steps`` (slope of a linear fit x the run time)."""
+    from nanorheo import md
+
+    sim, integ = _simulation(md.methods.NVE(), 6, 0.8442, 1.44, threads=threads)
+    sim.run(2000, progress=False)
+    every = 500
+    series = _series(sim, integ, steps // every, every)
+    n = sim.state.N
+    e = np.array([s["conserved"] for s in series]) / n
+    t = np.arange(1, len(e) + 1) * every * 0.005
+    drift = float(np.polyfit(t, e, 1)[0] * (t[-1] - t[0]))
+    return Check("nve-drift-lj", abs(drift) < 1e-4,
+                 f"drift {drift:+.2e} eps/particle over {steps} steps (fluctuation "
+                 f"{e.std():.1e}, T {np.mean([s['temperature'] for s in series]):.3f})",
+                 "|drift| < 1e-4 eps per particle", {"drift": drift, "spread": float(e.std())})
+
+
+def thermostat(kind: str, threads=None, steps: int = 40_000) -> Check:
+    """A thermostat holds an LJ liquid (864 atoms, rc 2.5) at kT = 0.722 from the lattice at
+    1.44: the mean temperature of the last 3/4 of ``steps`` within 1 %, its 2 sigma too
+    (Nosé–Hoover tau 0.5; Langevin as fix langevin with damp 2, the method of the report's
+    damp 100 on a faster clock)."""
+    from nanorheo import md
+
+    method = (md.methods.NoseHoover(kT=0.722, tau=0.5) if kind == "nose-hoover"
+              else md.methods.Langevin(kT=0.722, damp=2.0))
+    sim, _ = _simulation(method, 6, 0.8442, 1.44, threads=threads)
+    sim.run(steps // 4, progress=False)
+    temps = []
+    for _ in range(20):
+        block = []
+        for _ in range(15):
+            sim.run(steps * 3 // 4 // 300, progress=False)
+            block.append(sim.state.temperature())
+        temps.append(np.mean(block))
+    mean, err = block_mean(temps)
+    dev = mean / 0.722 - 1.0
+    return Check(f"nvt-{kind}", abs(dev) < 0.01 and 2 * err / 0.722 < 0.01,
+                 f"kT {mean:.4f} ± {err:.4f} ({100 * dev:+.2f} %)",
+                 "0.722 within 1 % (and 2 sigma < 1 %)", {"mean": mean, "error": err})
+
+
+def npt_density(threads=None, equilibrate: int = 20_000, sample: int = 40_000) -> Check:
+    """NPT (MTK, tau 0.5, tau_p 2.5) of 2 048 LJ atoms at kT = 1, P = 0.1, ``lj/cut 3.0``
+    unshifted without tail corrections (the report's solvent as LAMMPS runs it): density and
+    U/N against LAMMPS ``fix npt`` on the same system."""
+    from nanorheo import md
+
+    method = md.methods.NPT(kT=1.0, pressure=0.1, tau=0.5, tau_p=2.5)
+    sim, integ = _simulation(method, 8, 0.7, 1.0, r_cut=3.0, mode="none", threads=threads)
+    sim.run(equilibrate, progress=False)
+    n = sim.state.N
+    rho, energy = [], []
+    for _ in range(20):
+        block_rho, block_u = [], []
+        for s in _series(sim, integ, 20, sample // 400):
+            block_rho.append(n / sim.state.box.volume)
+            block_u.append(s["potential_energy"] / n)
+        rho.append(np.mean(block_rho))
+        energy.append(np.mean(block_u))
+    (r, dr), (u, du) = block_mean(rho), block_mean(energy)
+    ref, ref_err = LAMMPS_NPT_DENSITY
+    z = abs(r - ref) / math.hypot(dr, ref_err)
+    return Check("npt-density-lj", z < 3.0 and abs(u - LAMMPS_NPT_ENERGY) < 0.02,
+                 f"rho {r:.4f} ± {dr:.4f} ({z:.1f} sigma), U/N {u:.3f} ± {du:.3f}",
+                 f"LAMMPS fix npt rho {ref} ± {ref_err} within 3 sigma, U/N "
+                 f"{LAMMPS_NPT_ENERGY} within 0.02",
+                 {"density": r, "density_error": dr, "energy": u, "energy_error": du})
+
+
+def checks(threads: int | None = None) -> dict[str, Callable]:
+    return {
+        "nve-drift-lj": lambda: nve_drift(threads),
+        "nvt-nose-hoover": lambda: thermostat("nose-hoover", threads),
+        "nvt-langevin": lambda: thermostat("langevin", threads),
+        "npt-density-lj": lambda: npt_density(threads),
+    }
+
+
+def run_all(threads: int | None = None, only: list[str] | None = None,
+            echo: Callable[[str], None] | None = print) -> list[Check]:
+    table = checks(threads)
+    return run_checks(table, list(table) if only is None else only, echo)
