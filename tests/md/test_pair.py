@@ -85,3 +85,60 @@ def test_matches_lammps_pair_write(name, setup, types, rng, ours):
     f = np.array([-ours(r)[1] for r in t["r"]])
     np.testing.assert_allclose(u, t["energy"], rtol=1e-7, atol=1e-9)
     np.testing.assert_allclose(f, t["force"], rtol=1e-7, atol=1e-9)
+
+
+def test_tabulated_pair_follows_its_table_and_conserves_energy():
+    """A table of LJ (U and F at 1 000 knots from 0.8 to 3.0) reproduces LJ to 1e-6 of the
+    force scale between knots, its force is -dU/dr of its own energy (central differences to
+    1e-7), and beyond the grid's ends it continues along the end tangents; forces over a
+    configuration equal the LJ form's to the same tolerance."""
+    import numpy as np
+
+    from nanorheo import force, nlist
+    from nanorheo.force import formulas
+    from nanorheo.md.build import lj_liquid
+
+    r = np.linspace(0.8, 3.0, 1000)
+    u, du = np.array([formulas.lj(x, 1.0, 1.0) for x in r]).T
+    table = force.Table(nlist.Cell(buffer=0.3))
+    table.params[("lj", "lj")] = dict(r=r, U=u, F=-du)
+    for x in np.linspace(0.85, 2.99, 157):
+        ut, dut = table.energy(x, 0.0, 0.0, ("lj", "lj"))
+        ul, dul = formulas.lj(x, 1.0, 1.0)
+        assert abs(ut - ul) < 1e-6 * 400 and abs(dut - dul) < 1e-6 * 2e3
+        h = 1e-5
+        fd = (table.energy(x + h, 0, 0, ("lj", "lj"))[0]
+              - table.energy(x - h, 0, 0, ("lj", "lj"))[0]) / (2 * h)
+        assert abs(fd - dut) < 1e-7 * max(1.0, abs(dut))
+    u_end, du_end = table.energy(3.5, 0, 0, ("lj", "lj"))
+    assert du_end == pytest.approx(du[-1]) and u_end == pytest.approx(u[-1] + 0.5 * du[-1])
+    st = lj_liquid(0.8442, (3, 3, 3), 1.0)
+    st.positions += np.random.default_rng(1).uniform(-0.1, 0.1, st.positions.shape)
+    st.box.wrap(st.positions, st.images)
+    lj = force.LJ(nlist.Cell(buffer=0.3), default_r_cut=2.5)
+    lj.params[("lj", "lj")] = dict(epsilon=1.0, sigma=1.0)
+    table.r_cut[("lj", "lj")] = 2.5
+    out = []
+    for f in (lj, table):
+        F, e, w = np.zeros((st.N, 3)), np.zeros(st.N), np.zeros(st.N)
+        f.compute(st.positions, st.typeid, st.radius, st.species, st.box, F, e, w)
+        out.append((F, e.sum()))
+    assert np.abs(out[0][0] - out[1][0]).max() < 1e-6 * np.abs(out[0][0]).max()
+    assert out[1][1] == pytest.approx(out[0][1], rel=1e-7)
+
+
+@pytest.mark.parametrize("params,message", [
+    (dict(r=[1.0, 2.0, 3.0], U=[0, 0, 0], F=[0, 0, 0]), "needs r, U, F of one length >= 4"),
+    (dict(r=[1.0, 2.0, 2.5, 3.0], U=[0] * 4, F=[0] * 4), "must be a uniform increasing grid"),
+    (dict(r=[1.0, 2.0, 3.0, 4.0], U=[0, float("nan"), 0, 0], F=[0] * 4), "must be finite"),
+    (dict(r=[1.0, 2.0], U=[0, 0]), "needs exactly the arrays"),
+])
+def test_tabulated_pair_input_errors(params, message):
+    from nanorheo import force, nlist
+    from nanorheo.core.errors import ConfigError
+    from nanorheo.core.state import Species
+
+    table = force.Table(nlist.Cell())
+    table.params[("a", "a")] = params
+    with pytest.raises(ConfigError, match=message):
+        table.tables([Species("a")])

@@ -20,6 +20,7 @@ KIND_YUKAWA = 3
 KIND_DLVO = 4
 KIND_OVERLAP = 5
 KIND_WCA_EXPAND = 6
+KIND_TABLE = 7
 
 
 @njit(cache=True, inline="always")
@@ -39,6 +40,8 @@ def pair_energy(kind, r, ai, aj, p):
         return formulas.colloid_point(r, p[0], p[1])
     if kind == KIND_YUKAWA:  # p = (A, kappa)
         return formulas.yukawa_colloid(r, p[0], p[1], ai, aj)
+    if kind == KIND_TABLE:  # p = (r_0, dr, n, U_k..., U'_k...)
+        return formulas.table(r, p)
     if kind == KIND_OVERLAP:  # soft overlap energy (ai + aj - r)^2 / 2 (packing), no p
         ov = ai + aj - r
         return (0.5 * ov * ov, -ov) if ov > 0.0 else (0.0, 0.0)

@@ -16,6 +16,8 @@ one (tests cross-check them against LAMMPS ``pair_write`` when LAMMPS is install
   U = 2 a^3 sigma^3 A / (9 (a^2 - r^2)^3) [1 - (5a^6 + 45a^4 r^2 + 63a^2 r^4 + 15 r^6) sigma^6
   / (15 (a - r)^6 (a + r)^6)].
 - ``yukawa_colloid``: (A/kappa) exp(-kappa (r - (r_i + r_j))) (LAMMPS ``yukawa/colloid``).
+- ``table``: a cubic Hermite spline through tabulated U and dU/dr on a uniform grid (C1, its
+  force the exact derivative of its energy), for effective potentials measured elsewhere.
 - ``hamaker``: U_A alone (van der Waals of two spheres, Hamaker 1937); with ``yukawa_colloid``
   it is the DLVO potential.
 """
@@ -147,3 +149,27 @@ def dlvo(r, A_yukawa, kappa, A_hamaker, a1, a2):
     u1, d1 = yukawa_colloid(r, A_yukawa, kappa, a1, a2)
     u2, d2 = hamaker(r, A_hamaker, a1, a2)
     return u1 + u2, d1 + d2
+
+
+@njit(cache=True)
+def table(r, p):
+    """The tabulated pair: ``p`` = (r_0, dr, n, U_0 .. U_(n-1), U'_0 .. U'_(n-1)) on the grid
+    r_k = r_0 + k dr; a cubic Hermite spline between knots (U and dU/dr of the same cubic),
+    the tangent line of the first knot below r_0 and of the last knot beyond the grid."""
+    r0, dr, n = p[0], p[1], int(p[2])
+    x = (r - r0) / dr
+    if x <= 0.0 or x >= n - 1:
+        k = 0 if x <= 0.0 else n - 1
+        slope = p[3 + n + k]
+        return p[3 + k] + slope * (r - (r0 + k * dr)), slope
+    k = int(x)
+    t = x - k
+    u0, u1 = p[3 + k], p[4 + k]
+    m0, m1 = p[3 + n + k] * dr, p[4 + n + k] * dr
+    t2 = t * t
+    t3 = t2 * t
+    u = (2.0 * t3 - 3.0 * t2 + 1.0) * u0 + (t3 - 2.0 * t2 + t) * m0 \
+        + (3.0 * t2 - 2.0 * t3) * u1 + (t3 - t2) * m1
+    du = ((6.0 * t2 - 6.0 * t) * u0 + (3.0 * t2 - 4.0 * t + 1.0) * m0
+          + (6.0 * t - 6.0 * t2) * u1 + (3.0 * t2 - 2.0 * t) * m1) / dr
+    return u, du

@@ -139,18 +139,21 @@ class Pair:
         if self._tables_key == key:
             return self._tables
         t = len(species)
-        params = np.zeros((t, t, len(self.names)))
+        vectors = {(i, j): self._vector(self.params[(si.name, sj.name)], (si.name, sj.name))
+                   for i, si in enumerate(species) for j, sj in enumerate(species)
+                   if (si.name, sj.name) in self.params}
+        params = np.zeros((t, t, max([len(v) for v in vectors.values()], default=0)))
         rc2 = np.zeros((t, t))
         shift = np.zeros((t, t))
         for i, si in enumerate(species):
             for j, sj in enumerate(species):
                 pair = (si.name, sj.name)
-                if pair not in self.params:
+                if (i, j) not in vectors:
                     continue
-                p = self._vector(self.params[pair], pair)
+                p = vectors[(i, j)]
                 rc = self._cut(pair)
                 self.nlist.require(rc, (si.name, sj.name))
-                params[i, j] = p
+                params[i, j, :len(p)] = p
                 if self.finite_range:
                     reach = self.range(p, si.radius, sj.radius)
                     require(reach <= rc * (1 + 1e-12), f"{self.label}.r_cut[{pair}]", rc,
@@ -254,3 +257,37 @@ class DLVO(Pair):
     (A_hamaker, sigma)."""
 
     kind, names, hard_core = _kernels.KIND_DLVO, ("A_yukawa", "kappa", "A_hamaker", "sigma"), True
+
+
+class Table(Pair):
+    """A tabulated pair potential (LAMMPS ``pair_style table`` with spline interpolation):
+    ``params[(a, b)] = dict(r=r, U=U, F=F)`` on a uniform, increasing grid of at least 4
+    points (F = -dU/dr [force]); :func:`nanorheo.force.formulas.table` interpolates U with a
+    cubic Hermite spline whose derivative is the force, so energy is conserved. ``r_cut``
+    defaults to the last grid point and may not exceed it."""
+
+    kind, names = _kernels.KIND_TABLE, ("r", "U", "F")
+
+    def _vector(self, params, where):
+        require(isinstance(params, dict) and sorted(params) == sorted(self.names),
+                f"{self.label}.params[{where}]",
+                sorted(params) if isinstance(params, dict) else params,
+                f"needs exactly the arrays {list(self.names)}")
+        r, u, f = (np.asarray(params[k], dtype=np.float64) for k in self.names)
+        label = f"{self.label}.params[{where}]"
+        require(r.ndim == 1 and len(r) >= 4 and r.shape == u.shape == f.shape, label,
+                f"{len(r)} points", "needs r, U, F of one length >= 4")
+        dr = (r[-1] - r[0]) / (len(r) - 1)
+        require(r[0] > 0 and dr > 0 and np.allclose(np.diff(r), dr, rtol=1e-9, atol=0),
+                f"{label}.r", f"{r[0]:g}..{r[-1]:g}", "must be a uniform increasing grid > 0")
+        require(bool(np.isfinite(u).all() and np.isfinite(f).all()), f"{label}.U/F",
+                "not finite", "must be finite")
+        return np.concatenate([[r[0], dr, len(r)], u, -f])
+
+    def _cut(self, pair) -> float:
+        last = float(np.asarray(self.params[pair]["r"])[-1])
+        rc = self.r_cut.get(pair, self.default_r_cut)
+        rc = last if rc is None else float(rc)
+        require(0 < rc <= last * (1 + 1e-12), f"{self.label}.r_cut[{pair}]", rc,
+                f"must be in (0, {last:g}] (the table's last point)")
+        return rc
