@@ -5,7 +5,8 @@ import pytest
 
 from nanorheo.validate import md as validate_md
 
-SLOW = ["nve-drift-lj", "nvt-nose-hoover", "nvt-langevin", "npt-density-lj"]
+SLOW = ["nve-drift-lj", "nvt-nose-hoover", "nvt-langevin", "npt-density-lj",
+        "green-kubo-triple-point"]
 
 
 @pytest.mark.slow
@@ -17,3 +18,20 @@ def test_slow_check(name):
 
 def test_every_check_is_in_a_test():
     assert set(validate_md.checks()) == set(SLOW)
+
+
+def test_green_kubo_of_a_short_run_is_of_the_liquid_s_order():
+    """Short blocks (256 atoms, 3 blocks of 1 000 steps) give eta of the triple-point
+    liquid's order (its error is large: 0.5 < eta < 10 only checks the pipeline: the pressure
+    tensor, the correlator and the V/kT integral)."""
+    from nanorheo import md
+    from nanorheo.md.thermo import StressCorrelation
+
+    sim, integ = validate_md._simulation(md.methods.NoseHoover(kT=0.722, tau=0.5), 4, 0.8442,
+                                         0.722)
+    gk = StressCorrelation(integ, 5, 1000)
+    sim.operations.computes.append(gk)
+    sim.run(3000, progress=False)
+    assert len(gk.blocks) == 3
+    eta, err = gk.viscosity(sim.state.box.volume, 0.722, 1.0)
+    assert 0.5 < eta < 10.0 and err > 0

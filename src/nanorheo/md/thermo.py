@@ -10,6 +10,7 @@ from __future__ import annotations
 import numpy as np
 
 from nanorheo.core.errors import require
+from nanorheo.operation import Operation
 
 #: the order of the six components of symmetric tensors (LAMMPS' order)
 TENSOR_COMPONENTS = ("xx", "yy", "zz", "xy", "xz", "yz")
@@ -48,3 +49,43 @@ def thermo(state, integrator) -> dict[str, float]:
            "pressure": float(tensor[:3].sum() / 3.0)}
     out.update({f"p_{c}": float(t) for c, t in zip(TENSOR_COMPONENTS, tensor, strict=True)})
     return out
+
+
+class StressCorrelation(Operation):
+    """Green–Kubo shear viscosity of an MD run: every ``period`` steps the off-diagonal
+    pressure tensor (xy, xz, yz) goes into a multiple-tau correlator, a fresh one per block of
+    ``block_steps`` steps (``blocks`` holds each finished block's correlation); eta per block
+    is V/kT int_0^t_max <P_ab(0) P_ab(t)> dt (:func:`nanorheo.analysis.correlator.
+    green_kubo_viscosity`), their block mean and error the result."""
+
+    name = "stress_correlation"
+
+    def __init__(self, integrator, period: int, block_steps: int):
+        super().__init__(period)
+        require(block_steps >= 10 * period, "green_kubo.block_steps", block_steps,
+                f"must be >= 10 sampling periods ({10 * period})")
+        self.integrator, self.period, self.block_steps = integrator, period, block_steps
+        self.blocks: list[tuple[np.ndarray, np.ndarray]] = []
+        self._correlator = None
+        self._samples = 0
+
+    def act(self, sim, timestep: int) -> None:
+        from nanorheo.analysis.correlator import MultipleTau
+
+        if self._correlator is None:
+            self._correlator = MultipleTau(self.period * self.integrator.dt, components=3)
+        state = sim.state
+        tensor = (kinetic_tensor(state) + self.integrator.virial) / state.box.volume
+        self._correlator.add(tensor[3:])
+        self._samples += 1
+        if self._samples * self.period >= self.block_steps:
+            self.blocks.append(self._correlator.result())
+            self._correlator, self._samples = None, 0
+
+    def viscosity(self, volume: float, kT: float, t_max: float) -> tuple[float, float]:
+        """(eta, its standard error over the finished blocks) [mass/(length time)]."""
+        from nanorheo.analysis.blocks import block_mean
+        from nanorheo.analysis.correlator import green_kubo_viscosity
+
+        etas = [green_kubo_viscosity(lags, corr, volume, kT, t_max) for lags, corr in self.blocks]
+        return block_mean(etas)

@@ -1,6 +1,6 @@
 """``nanorheo validate md``: the explicit-solvent MD engine on LJ liquids — energy drift of NVE
-over 1e5 steps, thermostats holding T, and the NPT density at the report's solvent state point
-against LAMMPS ``fix npt``."""
+over 1e5 steps, thermostats holding T, the NPT density at the report's solvent state point
+against LAMMPS ``fix npt``, the Green–Kubo viscosity at the triple point."""
 
 from __future__ import annotations
 
@@ -114,12 +114,47 @@ def npt_density(threads=None, equilibrate: int = 20_000, sample: int = 40_000) -
                  {"density": r, "density_error": dr, "energy": u, "energy_error": du})
 
 
+#: the LJ shear viscosity at the triple point rho = 0.8442, kT = 0.722 [m/(sigma tau)]
+#: (Ferrario et al. 1991; Meier, Laesecke & Kabelac 2004 give 3.26)
+TRIPLE_POINT_VISCOSITY = 3.24
+
+
+def green_kubo(threads=None, blocks: int = 10, block_steps: int = 50_000,
+               r_cut: float = 2.5) -> Check:
+    """Green–Kubo viscosity of the LJ liquid at the triple point (864 atoms, rc ``r_cut``
+    shifted, NVE after Nosé–Hoover equilibration), the stress sampled every 5 steps, the
+    integral to 2 tau, ``blocks`` independent correlators for the error."""
+    from nanorheo import md
+    from nanorheo.md.thermo import StressCorrelation
+
+    sim, integ = _simulation(md.methods.NoseHoover(kT=0.722, tau=0.5), 6, 0.8442, 1.44,
+                             r_cut=r_cut, threads=threads)
+    sim.run(10_000, progress=False)
+    n = sim.state.N
+    nve = md.methods.NVE()
+    integ.methods = [nve]
+    integ.select(sim.state)
+    gk = StressCorrelation(integ, 5, block_steps)
+    sim.operations.computes.append(gk)
+    kT = []
+    for _ in range(blocks):
+        sim.run(block_steps, progress=False)
+        kT.append(sim.state.temperature())
+    eta, err = gk.viscosity(sim.state.box.volume, float(np.mean(kT)), 2.0)
+    dev = eta / TRIPLE_POINT_VISCOSITY - 1.0
+    return Check("green-kubo-triple-point", abs(dev) < 0.05,
+                 f"eta {eta:.3f} ± {err:.3f} ({100 * dev:+.1f} %) at kT {np.mean(kT):.3f}, "
+                 f"rc {r_cut}, {n} atoms", f"{TRIPLE_POINT_VISCOSITY} within 5 % (full LJ)",
+                 {"eta": eta, "error": err, "kT": float(np.mean(kT))})
+
+
 def checks(threads: int | None = None) -> dict[str, Callable]:
     return {
         "nve-drift-lj": lambda: nve_drift(threads),
         "nvt-nose-hoover": lambda: thermostat("nose-hoover", threads),
         "nvt-langevin": lambda: thermostat("langevin", threads),
         "npt-density-lj": lambda: npt_density(threads),
+        "green-kubo-triple-point": lambda: green_kubo(threads),
     }
 
 
