@@ -136,9 +136,10 @@ def run_commands(commands: list[str], setting: Setting, workdir: str | Path,
     """Run ``commands`` with ``setting`` in ``workdir``; returns the log text."""
     workdir = Path(workdir)
     (workdir / "in.nanorheo").write_text("\n".join(commands) + "\n")
-    cmd = (_launch_prefix(setting.ranks) + [lmp_executable(), "-in", "in.nanorheo", "-log",
-                                            "log.lammps", "-screen", "none", "-nocite",
-                                            *setting.args()])
+    # one rank runs without mpiexec: its core binding would put all OpenMP threads on one core
+    prefix = _launch_prefix(setting.ranks) if setting.ranks > 1 else []
+    cmd = (prefix + [lmp_executable(), "-in", "in.nanorheo", "-log",
+                     "log.lammps", "-screen", "none", "-nocite", *setting.args()])
     env = lammps_env()
     env["OMP_NUM_THREADS"] = str(setting.threads)
     proc = subprocess.Popen(cmd, cwd=workdir, env=env, stdout=subprocess.PIPE,
