@@ -16,6 +16,7 @@ from nanorheo.core import rng
 from nanorheo.core.errors import require
 from nanorheo.core.filter import All
 from nanorheo.md import _kernels
+from nanorheo.md.thermo import tail_corrections
 
 
 class Method:
@@ -297,14 +298,10 @@ class NPT(Method):
 
     def _drive(self, state) -> float:
         """G = (1 + 3/dof) sum m v^2 + sum r.F (+ the tail virial) - 3 V P [energy]."""
-        box = state.box
-        integ = self.integrator
-        virial = float(integ.virial[:3].sum())
-        for f in integ.force_list:
-            virial += 3.0 * box.volume * f.tail_correction(state.typeid, state.species,
-                                                            box.volume)[1]
-        return (self._alpha * self.twice_kinetic(state) + virial
-                - 3.0 * box.volume * self.pressure)
+        volume = state.box.volume
+        tail_pressure = tail_corrections(state, self.integrator.force_list)[1]
+        virial = float(self.integrator.virial[:3].sum()) + 3.0 * volume * tail_pressure
+        return self._alpha * self.twice_kinetic(state) + virial - 3.0 * volume * self.pressure
 
     def _thermostats(self, state, h):
         state.velocities *= self.particles.advance(self.twice_kinetic(state), h)

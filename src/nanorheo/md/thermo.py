@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from nanorheo.analysis.blocks import block_mean
+from nanorheo.analysis.correlator import MultipleTau, green_kubo_viscosity
 from nanorheo.core.errors import require
 from nanorheo.operation import Operation
 
@@ -24,6 +26,16 @@ def kinetic_tensor(state) -> np.ndarray:
     return np.array([float(mv[:, a] @ v[:, b]) for a, b in _PAIRS])
 
 
+def tail_corrections(state, forces) -> tuple[float, float]:
+    """(energy [energy], pressure [energy/length^3]) beyond the cutoffs, summed over
+    ``forces`` (:meth:`nanorheo.force.Pair.tail_correction`; 0 for forces without tails)."""
+    energy = pressure = 0.0
+    for f in forces:
+        u, p = f.tail_correction(state.typeid, state.species, state.box.volume)
+        energy, pressure = energy + u, pressure + p
+    return energy, pressure
+
+
 def thermo(state, integrator) -> dict[str, float]:
     """Energies [energy], temperature [energy], pressure [energy/length^3] of ``state`` under
     ``integrator`` (an :class:`nanorheo.md.Integrator` with ``virial_tensor=True``, forces
@@ -35,10 +47,7 @@ def thermo(state, integrator) -> dict[str, float]:
     box = state.box
     volume = box.volume
     kinetic = kinetic_tensor(state)
-    tail_u = tail_p = 0.0
-    for f in integrator.force_list:
-        u, p = f.tail_correction(state.typeid, state.species, volume)
-        tail_u, tail_p = tail_u + u, tail_p + p
+    tail_u, tail_p = tail_corrections(state, integrator.force_list)
     tensor = (kinetic + integrator.virial) / volume
     tensor[:3] += tail_p
     ke = 0.5 * float(kinetic[:3].sum())
@@ -70,8 +79,6 @@ class StressCorrelation(Operation):
         self._samples = 0
 
     def act(self, sim, timestep: int) -> None:
-        from nanorheo.analysis.correlator import MultipleTau
-
         if self._correlator is None:
             self._correlator = MultipleTau(self.period * self.integrator.dt, components=3)
         state = sim.state
@@ -84,8 +91,5 @@ class StressCorrelation(Operation):
 
     def viscosity(self, volume: float, kT: float, t_max: float) -> tuple[float, float]:
         """(eta, its standard error over the finished blocks) [mass/(length time)]."""
-        from nanorheo.analysis.blocks import block_mean
-        from nanorheo.analysis.correlator import green_kubo_viscosity
-
         etas = [green_kubo_viscosity(lags, corr, volume, kT, t_max) for lags, corr in self.blocks]
         return block_mean(etas)
