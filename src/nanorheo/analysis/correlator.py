@@ -52,6 +52,16 @@ class MultipleTau:
             self._acc[k] = 0.0
             self._acc_n[k] = 0
 
+    _ARRAYS = ("_buffer", "_filled", "_sum", "_count", "_acc", "_acc_n")
+
+    def state_dict(self) -> dict:
+        """The correlator's arrays (a restarted run continues it bit-identically)."""
+        return {k.lstrip("_"): getattr(self, k).copy() for k in self._ARRAYS}
+
+    def load_state_dict(self, state: dict) -> None:
+        for k in self._ARRAYS:
+            getattr(self, k)[...] = state[k.lstrip("_")]
+
     def result(self) -> tuple[np.ndarray, np.ndarray]:
         """(lags [time] (L,), correlation (L, components)) at every lag with samples."""
         lags, corr = [], []

@@ -11,6 +11,8 @@ from nanorheo.core.errors import require
 
 def command(args) -> int:
     from nanorheo.io import config as cfg
+    from nanorheo.io.md_config import MDConfig
+    from nanorheo.run import md as md_run
     from nanorheo.run import srd_shear
 
     config = cfg.load(args.config) if args.config else cfg.default()
@@ -30,15 +32,43 @@ def command(args) -> int:
     print(f"nanorheo run: {'built-in default' if not args.config else args.config} -> {out}/",
           file=sys.stderr)
     try:
-        res = srd_shear.run(config, out, threads=args.threads, progress=progress,
-                            fresh=args.fresh, checkpoint_every=args.checkpoint_every,
-                            max_steps=args.max_steps)
+        engine = md_run if isinstance(config, MDConfig) else srd_shear
+        res = engine.run(config, out, threads=args.threads, progress=progress,
+                         fresh=args.fresh, checkpoint_every=args.checkpoint_every,
+                         max_steps=args.max_steps)
     except KeyboardInterrupt:
         print(f"\ninterrupted: checkpoint and partial results in {out}/ "
               "(run the same command again to resume)", file=sys.stderr)
         return 130
-    summary(res)
+    (md_summary if isinstance(config, MDConfig) else summary)(res)
     return 0
+
+
+def _line(name: str, q: dict, digits: int = 5) -> str:
+    return f"{name} {q['value']:.{digits}g} ± {q['stderr']:.2g} {q['units']}".rstrip()
+
+
+def md_summary(res: dict) -> None:
+    """The MD run's thermodynamics, D, g(r) peaks and health."""
+    m = res["measured"]
+    print(f"particles {res['particles']}  steps {res['steps']}  wall {res['wall_s']:.1f} s  "
+          f"({res['particle_steps_per_s']:.3g} particle-steps/s, {res['threads']} threads)")
+    for key in ("temperature", "potential_energy_per_particle", "pressure",
+                "viscosity_green_kubo", "diffusion", "diffusion_yeh_hummer",
+                "diffusion_over_stokes_einstein", "g_nn_peak_position", "g_nn_peak_height",
+                "g_ns_peak_position", "g_ns_peak_height", "g_peak_position", "g_peak_height"):
+        if key in m:
+            print(_line(key, m[key]))
+    if "suspension" in res:
+        sus = res["suspension"]
+        print(f"phi_v {sus['volume_fraction']:.4f} ({sus['nanoparticles']} nanoparticles, box "
+              f"{sus['box_edge']:.4g} sigma); closest pair {sus['closest_pair']:.4g} sigma; "
+              f"Stokes–Einstein no-slip D0 {sus['stokes_einstein_no_slip']:.4g} (eta_s "
+              f"{sus['solvent_viscosity_reference']})")
+    h = res["health"]
+    print(f"status {res['status']}; checks cost {100 * h.get('cost_share', 0.0):.2f} % of the "
+          "wall time")
+    health_lines(h)
 
 
 def summary(res: dict) -> None:

@@ -293,9 +293,10 @@ def default_thermostat(method: str | None, angular_momentum: bool) -> str:
     return "mbs" if angular_momentum else "none"
 
 
-def _allowed_range(loc: tuple) -> str | None:
-    """'must be in (0, 180]' from the Field bounds of the field at ``loc``, if it has any."""
-    model, info = Config, None
+def _allowed_range(loc: tuple, root: type[BaseModel]) -> str | None:
+    """'must be in (0, 180]' from the Field bounds of the field at ``loc`` of ``root``, if it
+    has any."""
+    model, info = root, None
     for part in loc:
         if not (isinstance(model, type) and issubclass(model, BaseModel)):
             break
@@ -321,8 +322,9 @@ def _allowed_range(loc: tuple) -> str | None:
     return f"must be in {lo or '(-inf'}, {hi or 'inf)'}"
 
 
-def _one_line(err: ValidationError) -> ConfigError:
-    """The first validation error as a ConfigError ``field = value: rule``."""
+def one_line(err: ValidationError, root: type[BaseModel]) -> ConfigError:
+    """The first validation error of a ``root`` model as a ConfigError ``field = value:
+    rule``."""
     e = err.errors()[0]
     inner = e.get("ctx", {}).get("error")
     if isinstance(inner, ConfigError):
@@ -331,7 +333,7 @@ def _one_line(err: ValidationError) -> ConfigError:
     if e["type"] == "extra_forbidden":
         rule = "unknown key (not in the input schema)"
     elif e["type"] in ("greater_than", "greater_than_equal", "less_than", "less_than_equal"):
-        rule = _allowed_range(e["loc"]) or e["msg"]
+        rule = _allowed_range(e["loc"], root) or e["msg"]
     else:
         rule = e["msg"]
     if len(err.errors()) > 1:
@@ -340,16 +342,25 @@ def _one_line(err: ValidationError) -> ConfigError:
     return ConfigError(loc, "{...}" if isinstance(value, dict) else value, rule)
 
 
-def parse(data: dict) -> Config:
-    """Validate a dict against the schema; raise a one-line :class:`ConfigError`."""
+def parse(data: dict):
+    """Validate a dict against the schema; raise a one-line :class:`ConfigError`. An input
+    with an ``[md]`` section is an explicit-solvent MD run (:mod:`nanorheo.io.md_config`),
+    any other an SRD run (:class:`Config`)."""
+    if isinstance(data, dict) and "md" in data:
+        from nanorheo.io.md_config import MDConfig
+
+        root = MDConfig
+    else:
+        root = Config
     try:
-        return Config.model_validate(data)
+        return root.model_validate(data)
     except ValidationError as err:
-        raise _one_line(err) from None
+        raise one_line(err, root) from None
 
 
-def load(path: str | Path) -> Config:
-    """Read and validate a TOML file; malformed TOML is reported with its line number."""
+def load(path: str | Path):
+    """Read and validate a TOML file (:func:`parse`); malformed TOML is reported with its line
+    number."""
     path = input_file(path, "config")
     try:
         data = tomllib.loads(path.read_bytes().decode("utf-8"))

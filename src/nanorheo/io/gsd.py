@@ -16,18 +16,20 @@ SOLVENT_DIAMETER = 0.2
 
 class GSDWriter(Operation):
     """Write a frame every ``period`` steps: positions (centred box, as GSD expects),
-    velocities, images, masses, diameters and types of the ``max_particles`` lowest ids (in id
-    order), preceded by every colloid (type ``"colloid"``, diameter 2a) when the integrator
-    has colloids.
+    velocities, images, masses, diameters (2 x radius; ``point_diameter`` for particles of
+    radius 0) and types of the ``max_particles`` lowest ids (in id order), preceded by every
+    colloid (type ``"colloid"``, diameter 2a) when the integrator has colloids of its own.
 
     On resume, frames after the checkpoint step are dropped first.
     """
 
     name = "trajectory"
 
-    def __init__(self, path: str | Path, period: int, max_particles: int = 10000):
+    def __init__(self, path: str | Path, period: int, max_particles: int = 10000,
+                 point_diameter: float = SOLVENT_DIAMETER):
         super().__init__(period)
         self.path, self.max_particles = Path(path), int(max_particles)
+        self.point_diameter = float(point_diameter)
         self._file = None
 
     def attach(self, sim) -> None:
@@ -51,7 +53,8 @@ class GSDWriter(Operation):
         types = [s.name for s in st.species]
         typeid = st.typeid[sel].astype(np.uint32)
         mass = st.masses[sel]
-        diameter = np.full(len(sel), SOLVENT_DIAMETER)
+        radius = st.radius[sel]
+        diameter = np.where(radius > 0, 2.0 * radius, self.point_diameter)
         pos, vel, img = st.positions[sel], st.velocities[sel], st.images[sel]
         col = getattr(sim.operations.integrator, "colloids", None)
         if col is not None:  # colloids first, all of them, as type "colloid"

@@ -155,3 +155,58 @@ def solvent_outside(box: Box, centers: np.ndarray, radii: np.ndarray, density: f
         kept.append(outside[: n_target - have])
         have += len(kept[-1])
     return np.concatenate(kept)
+
+
+#: the LJ material density rho_1 sigma^3 of the report's nanoparticles (mass (4/3) pi a^3 rho_1)
+NANOPARTICLE_MATERIAL_DENSITY = 1.0
+#: solvent atoms closer than radius + this [sigma] to a nanoparticle centre are removed when the
+#: suspension is merged (U_ns there ~ +1 kT for A_ns = 72; LAMMPS' shared build input)
+SOLVENT_DELETE_MARGIN = 0.7
+#: the packing keeps nanoparticle surfaces at least 2 x this [sigma] apart at the start
+PACKING_MARGIN = 0.5
+
+
+def nanoparticle_species(radius: float) -> Species:
+    """Type "np": radius a [sigma], mass (4/3) pi a^3 rho_1 m with rho_1 sigma^3 = 1 (the
+    report)."""
+    return Species("np", mass=4.0 / 3.0 * math.pi * radius**3 * NANOPARTICLE_MATERIAL_DENSITY,
+                   radius=radius)
+
+
+def suspension_box(radius: float, count: int, phi: float) -> Box:
+    """The cubic box in which ``count`` spheres of ``radius`` fill phi_v = 4 N pi a^3 / (3 V)."""
+    require(count >= 1, "nanoparticles.count", count, "must be >= 1")
+    require(0 < phi < RANDOM_CLOSE_PACKING, "nanoparticles.volume_fraction", phi,
+            f"must be in (0, {RANDOM_CLOSE_PACKING})")
+    edge = (count * 4.0 / 3.0 * math.pi * radius**3 / phi) ** (1.0 / 3.0)
+    return Box(edge, edge, edge)
+
+
+def suspension(radius: float, count: int, phi: float, solvent_density: float | None, kT: float,
+               seed: int = 0, delete_within: float | None = None) -> State:
+    """The report's suspension (section III): ``count`` nanoparticles of ``radius`` at random,
+    their surfaces >= 2 x :data:`PACKING_MARGIN` apart, in the cubic box of phi_v, merged with
+    a solvent fcc lattice of about ``solvent_density`` (its cells fitted to the box edge), the
+    solvent atoms within ``delete_within`` (default radius + :data:`SOLVENT_DELETE_MARGIN`) of a
+    nanoparticle centre removed; thermal velocities at ``kT``. ``solvent_density=None`` gives
+    the implicit-solvent twin: the same nanoparticles in the same box, no solvent (for one
+    ``seed`` both hold the same packing). Nanoparticles carry ids 0..count-1."""
+    box = suspension_box(radius, count, phi)
+    centers = random_packing(box, radius + PACKING_MARGIN, n=count, seed=seed)
+    species = [nanoparticle_species(radius)]
+    x, typeid = centers, np.zeros(count, dtype=np.int32)
+    if solvent_density is not None:
+        require(solvent_density > 0, "solvent.density", solvent_density, "must be > 0")
+        lattice = (4.0 / solvent_density) ** (1.0 / 3.0)
+        cells = max(1, round(box.Lx / lattice))
+        _, sites = fcc(4.0 * cells**3 / box.volume, (cells, cells, cells))
+        reach = radius + SOLVENT_DELETE_MARGIN if delete_within is None else delete_within
+        ncell = np.maximum(1, np.floor(box.lengths / (2.0 * reach))).astype(np.int64)
+        inside = nlist_kernels.inside_spheres(sites, centers, np.full(count, reach),
+                                              box.lengths, ncell)
+        solvent = sites[~inside]
+        species = [Species("solvent"), *species]
+        x = np.concatenate([centers, solvent])
+        typeid = np.concatenate([np.ones(count, np.int32), np.zeros(len(solvent), np.int32)])
+    m = np.array([s.mass for s in species])[typeid]
+    return State(box, x, thermal_velocities(m, kT, seed), species=species, typeid=typeid)

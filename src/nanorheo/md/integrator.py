@@ -93,6 +93,10 @@ class Integrator(IntegratorBase):
                         "needs md.Integrator(virial_tensor=True) for the pressure")
                 m.integrator = self
 
+    def discard_method_states(self) -> None:
+        """Forget the method states a checkpoint brought (they belong to other methods)."""
+        self._pending = {}
+
     def reservoir_energy(self) -> float:
         """The thermostats' and barostats' energy [energy]: kinetic + potential + this is
         conserved by the deterministic methods."""

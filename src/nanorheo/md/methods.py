@@ -87,10 +87,32 @@ class Method:
 
 class NVE(Method):
     """Velocity Verlet in the microcanonical ensemble (Swope et al., J. Chem. Phys. 76, 637
-    (1982)): half a kick, a drift, (the forces at the new positions), half a kick."""
+    (1982)): half a kick, a drift, (the forces at the new positions), half a kick.
+
+    ``limit`` [length]: no particle moves more than this per step, its velocity scaled down to
+    limit / dt before the drift (LAMMPS ``fix nve/limit``; for relaxing a freshly built
+    configuration, not for production: it changes the dynamics)."""
+
+    def __init__(self, filter=None, limit: float | None = None):
+        super().__init__(filter)
+        require(limit is None or (limit > 0 and math.isfinite(limit)), "nve.limit", limit,
+                "must be > 0 (a length) or None")
+        self.limit = limit
+
+    def cap(self, state, dt: float) -> None:
+        """Scale down every selected velocity faster than limit / dt to that speed."""
+        if self.limit is None:
+            return
+        v = state.velocities[self._select]
+        speed = np.sqrt((v * v).sum(axis=1))
+        fast = speed * dt > self.limit
+        if fast.any():
+            v[fast] *= (self.limit / dt / speed[fast])[:, None]
+            state.velocities[self._select] = v
 
     def first_half(self, state, forces, dt, timestep=0):
         self.kick(state, forces, 0.5 * dt)
+        self.cap(state, dt)
         self.drift(state, dt)
 
     def second_half(self, state, forces, dt, timestep=0):
@@ -111,8 +133,8 @@ class Langevin(NVE):
 
     conserves_momentum = False
 
-    def __init__(self, kT: float, damp: float, filter=None):
-        super().__init__(filter)
+    def __init__(self, kT: float, damp: float, filter=None, limit: float | None = None):
+        super().__init__(filter, limit)
         _require_bath("langevin", kT, damp, "damp")
         self.kT, self.damp = float(kT), float(damp)
         self._bath = None
@@ -128,6 +150,7 @@ class Langevin(NVE):
     def first_half(self, state, forces, dt, timestep=0):
         sel = self._select
         state.velocities[sel] += 0.5 * dt * self._total(forces) * self._inv_m
+        self.cap(state, dt)
         self.drift(state, dt)
 
     def second_half(self, state, forces, dt, timestep=0):

@@ -13,6 +13,7 @@ from nanorheo.analysis.blocks import block_mean
 from nanorheo.analysis.correlator import MultipleTau, green_kubo_viscosity
 from nanorheo.core.errors import require
 from nanorheo.operation import Operation
+from nanorheo.trigger import Periodic
 
 #: the order of the six components of symmetric tensors (LAMMPS' order)
 TENSOR_COMPONENTS = ("xx", "yy", "zz", "xy", "xz", "yz")
@@ -63,14 +64,14 @@ def thermo(state, integrator) -> dict[str, float]:
 class StressCorrelation(Operation):
     """Green–Kubo shear viscosity of an MD run: every ``period`` steps the off-diagonal
     pressure tensor (xy, xz, yz) goes into a multiple-tau correlator, a fresh one per block of
-    ``block_steps`` steps (``blocks`` holds each finished block's correlation); eta per block
+    ``block_steps`` steps from step ``start`` on (``blocks`` holds each finished block's correlation); eta per block
     is V/kT int_0^t_max <P_ab(0) P_ab(t)> dt (:func:`nanorheo.analysis.correlator.
     green_kubo_viscosity`), their block mean and error the result."""
 
     name = "stress_correlation"
 
-    def __init__(self, integrator, period: int, block_steps: int):
-        super().__init__(period)
+    def __init__(self, integrator, period: int, block_steps: int, start: int = 0):
+        super().__init__(Periodic(period, start))
         require(block_steps >= 10 * period, "green_kubo.block_steps", block_steps,
                 f"must be >= 10 sampling periods ({10 * period})")
         self.integrator, self.period, self.block_steps = integrator, period, block_steps
@@ -88,6 +89,27 @@ class StressCorrelation(Operation):
         if self._samples * self.period >= self.block_steps:
             self.blocks.append(self._correlator.result())
             self._correlator, self._samples = None, 0
+
+    def state_dict(self) -> dict:
+        """Finished blocks (stacked; their lags are the same) and the open block's correlator."""
+        out = {"samples": self._samples, "finished": len(self.blocks)}
+        if self.blocks:
+            out["lags"] = self.blocks[0][0]
+            out["correlations"] = np.stack([c for _, c in self.blocks])
+        if self._correlator is not None:
+            out.update({f"open_{k}": v for k, v in self._correlator.state_dict().items()})
+        return out
+
+    def load_state_dict(self, state: dict) -> None:
+        self._samples = int(state["samples"])
+        n = int(state["finished"])
+        self.blocks = ([(np.asarray(state["lags"]), np.asarray(c))
+                        for c in state["correlations"]] if n else [])
+        self._correlator = None
+        if "open_buffer" in state:
+            self._correlator = MultipleTau(self.period * self.integrator.dt, components=3)
+            self._correlator.load_state_dict({k[5:]: v for k, v in state.items()
+                                              if k.startswith("open_")})
 
     def viscosity(self, volume: float, kT: float, t_max: float) -> tuple[float, float]:
         """(eta, its standard error over the finished blocks) [mass/(length time)]."""

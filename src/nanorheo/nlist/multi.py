@@ -101,13 +101,15 @@ class Multi:
         require(self.cutoffs, "nlist.r_cut", 0, "must be set by a force")
         require(not box.sheared, "nlist.Multi", "Lees–Edwards box",
                 "is not supported yet (comes with SLLOD)")
-        tables = self._tables(species, box)
-        if self._restore is not None and self._restore.shape == x.shape:
-            self._build(self._restore, box, typeid, tables)
+        if self._restore is not None and self._restore[0].shape == x.shape:
+            x0, lengths = self._restore  # the box of that build (NPT moves it)
+            then = Box(*lengths) if lengths is not None else box
+            self._build(x0, then, typeid, self._tables(species, then))
             self._restore = None
             self.builds -= 1  # the continued run had built this list already
         elif self._restore is not None:
             self._restore = None
+        tables = self._tables(species, box)
         if not force and self._x0 is not None and self._x0.shape == x.shape:
             moved = _kernels.max_displacement_sq(x, self._x0, box.lengths, 0.0)
             if math.sqrt(moved) < 0.5 * self.buffer:
@@ -142,12 +144,16 @@ class Multi:
         _kernels.compact_rows(rows, first, counts, start, neigh)
         self.start, self.neigh, self.segment = start, neigh, segment
         self._x0 = x.copy()
+        self._box0 = box.lengths.copy()
         self.builds += 1
 
     def state_dict(self) -> dict:
-        """The positions of the last build (a checkpoint keeps them)."""
-        return {} if self._x0 is None else {"x0": self._x0.copy()}
+        """The positions and box edges of the last build (a checkpoint keeps them)."""
+        if self._x0 is None:
+            return {}
+        return {"x0": self._x0.copy(), "box0": self._box0.copy()}
 
     def load_state_dict(self, state: dict) -> None:
         if "x0" in state:
-            self._restore = np.ascontiguousarray(state["x0"], dtype=np.float64)
+            lengths = np.asarray(state["box0"], dtype=np.float64) if "box0" in state else None
+            self._restore = (np.ascontiguousarray(state["x0"], dtype=np.float64), lengths)

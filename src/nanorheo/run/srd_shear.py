@@ -9,7 +9,6 @@ results.json into ``out``. With ``out=None`` nothing is written and the results 
 from __future__ import annotations
 
 import hashlib
-import json
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -29,15 +28,13 @@ from nanorheo.analysis.viscosity import (
     branch_windows,
 )
 from nanorheo.core.box import Box
-from nanorheo.core.errors import ConfigError, SimulationError
 from nanorheo.force import WCAExpand
 from nanorheo.health import HealthMonitor
-from nanorheo.io import checkpoint
 from nanorheo.io.config import Config
-from nanorheo.io.files import append_line, atomic_write_json, remove_stale_temporaries
-from nanorheo.io.paths import output_dir
+from nanorheo.io.files import atomic_write_json
 from nanorheo.md.build import random_packing, volume_fraction
 from nanorheo.nlist import Cell
+from nanorheo.run.common import execute, fingerprint, prepare_output
 from nanorheo.simulation import Simulation
 from nanorheo.srd import SRDIntegrator, theory
 from nanorheo.srd.build import fluid_around, random_fluid
@@ -71,14 +68,23 @@ class ShearRun:
         r = self.config.run
         return r.equilibration_steps + r.production_steps
 
+    @property
+    def description(self) -> str:
+        return "suspension shear" if self.coupled is not None else "SRD shear"
 
-def fingerprint(config: Config) -> str:
-    """Hash of everything that determines the trajectory (not output intervals)."""
-    d = config.model_dump(mode="json")
-    for k in ("log_every", "trajectory_every", "trajectory_max_particles", "checkpoint_every",
-              "health_every"):
-        d["run"].pop(k)
-    return hashlib.sha256(json.dumps(d, sort_keys=True).encode()).hexdigest()[:16]
+    def advance(self, steps: int, progress: bool | None = None) -> None:
+        self.sim.run(steps, progress=progress, description=self.description)
+
+    def log_writer(self, path: Path):
+        from nanorheo.io.table import LogWriter
+
+        return LogWriter(path, self.config.run.log_every, self.swapper)
+
+    def results(self, status: str = "complete") -> dict:
+        return results(self, status)
+
+    def write_outputs(self, out: Path, res: dict) -> None:
+        write_outputs(self, out, res)
 
 
 def build(config: Config, threads: int | None = None) -> ShearRun:
@@ -181,8 +187,8 @@ def srd_theory(config: Config) -> theory.SRDTransport:
 
 def results(job: ShearRun, status: str = "complete") -> dict:
     """Every measured quantity (value, stderr, units) plus inputs, version, seed, wall time,
-    the health report; ``status`` one of :data:`STATUSES` ("complete" becomes "warning" when
-    a health check warns)."""
+    the health report; ``status`` one of :data:`nanorheo.run.common.STATUSES` ("complete"
+    becomes "warning" when a health check warns)."""
     sim, cfg = job.sim, job.config
     th = srd_theory(cfg)
     health = job.health.report(sim) if job.health is not None else None
@@ -284,10 +290,6 @@ def write_outputs(job: ShearRun, out: Path, res: dict) -> None:
     atomic_write_json(out / "results.json", res)
 
 
-#: what a run directory's results.json says of the run (``status``)
-STATUSES = ("complete", "warning", "partial", "stopped", "interrupted", "failed")
-
-
 def state_hash(job: ShearRun) -> str:
     """sha256 (16 hex digits) of the state in id order (SRD positions, velocities, images;
     colloid positions, velocities, angular velocities) and the step: equal hashes, equal runs."""
@@ -304,26 +306,6 @@ def state_hash(job: ShearRun) -> str:
     return h.hexdigest()[:16]
 
 
-def check_resumable(out: Path, fp: str, fresh: bool) -> None:
-    """Refuse an output directory that holds a run of a different input (unless ``fresh``)."""
-    if fresh:
-        return
-    found = None
-    ckpt, res = out / "checkpoint.npz", out / "results.json"
-    try:
-        if ckpt.exists():
-            with np.load(ckpt, allow_pickle=False) as data:
-                found = str(data["fingerprint"])
-        elif res.exists():
-            found = json.loads(res.read_text()).get("fingerprint", fp)
-    except (OSError, ValueError, KeyError) as err:
-        raise ConfigError("--out", str(out), f"holds an unreadable run ({type(err).__name__}: "
-                          f"{err}); use --fresh to start again") from None
-    if found is not None and found != fp:
-        raise ConfigError("--out", str(out), f"holds a run of a different input (fingerprint "
-                          f"{found} != {fp}); use another --out, or --fresh to replace it")
-
-
 def run(config: Config, out: str | Path | None = None, threads: int | None = None,
         progress: bool | None = None, fresh: bool = False,
         checkpoint_every: int | None = None, max_steps: int | None = None) -> dict:
@@ -332,73 +314,10 @@ def run(config: Config, out: str | Path | None = None, threads: int | None = Non
     ``max_steps``: stop after that many steps of this call (status ``partial``; the same call
     again continues). Health warnings go to stderr (the progress line) and ``out/run.log``; a
     check past its stop bound ends the run with :class:`~nanorheo.core.errors.SimulationError`
-    and keeps the last checkpoint.
+    and keeps the last checkpoint (:func:`nanorheo.run.common.execute`).
     """
-    from nanorheo.io.gsd import GSDWriter
-    from nanorheo.io.table import LogWriter
-
     fp = fingerprint(config)
-    if out is not None:
-        out = output_dir(out, "--out")
-        check_resumable(out, fp, fresh)
-        remove_stale_temporaries(out)
+    out = prepare_output(out, fp, fresh)
     job = build(config, threads)
-    sim, r = job.sim, config.run
-    events = None if out is None else out / "run.log"
-
-    def warn(line: str) -> None:
-        sim.notify(line)
-        if events is not None:
-            append_line(events, line)
-
-    job.health.on_warning = warn
-    if out is not None:
-        ckpt = out / "checkpoint.npz"
-        if ckpt.exists() and not fresh:
-            checkpoint.load(ckpt, sim, fp)
-        append_line(events, f"step {sim.timestep}: {'resumed' if sim.timestep else 'started'} "
-                    f"(nanorheo {nanorheo.__version__}, input {fp}, seed {config.seed})")
-        sim.operations.writers.append(LogWriter(out / "log.csv", r.log_every, job.swapper))
-        if r.trajectory_every:
-            sim.operations.writers.append(GSDWriter(out / "trajectory.gsd", r.trajectory_every,
-                                                    r.trajectory_max_particles))
-        every = r.checkpoint_every if checkpoint_every is None else checkpoint_every
-        if every:
-            sim.operations.writers.append(checkpoint.CheckpointWriter(ckpt, every, fp))
-    remaining = max(job.total_steps - sim.timestep, 0)
-    steps = remaining if max_steps is None else min(remaining, int(max_steps))
-    status = "complete" if steps == remaining else "partial"
-    try:
-        sim.run(steps, progress=progress,
-                description="suspension shear" if job.coupled is not None else "SRD shear")
-    except KeyboardInterrupt:
-        status = "interrupted"
-        raise
-    except SimulationError as err:
-        status = "stopped"
-        kept = _last_checkpoint(out)
-        raise SimulationError(f"{err}{'; ' + kept if kept else ''}") from err
-    except Exception:
-        status = "failed"
-        raise
-    finally:
-        if out is not None and status not in ("failed", "stopped"):
-            checkpoint.save(out / "checkpoint.npz", sim, fp)  # before the results' last
-        res = results(job, status)                              # health sample
-        if out is not None:
-            write_outputs(job, out, res)
-            append_line(events, f"step {sim.timestep}: {res['status']} (health "
-                        f"{res['health']['status']})")
-            for w in sim.operations.writers:
-                if hasattr(w, "close"):
-                    w.close()
-    return res
-
-
-def _last_checkpoint(out: Path | None) -> str:
-    """'the last checkpoint (step N) is kept in DIR/checkpoint.npz', or '' if none."""
-    ckpt = None if out is None else out / "checkpoint.npz"
-    if ckpt is None or not ckpt.exists():
-        return ""
-    with np.load(ckpt, allow_pickle=False) as data:
-        return f"the last checkpoint (step {int(data['timestep'])}) is kept in {ckpt}"
+    return execute(job, config.run, out, fp, config.seed, progress=progress, fresh=fresh,
+                   checkpoint_every=checkpoint_every, max_steps=max_steps)

@@ -26,6 +26,7 @@ from nanorheo.io.files import atomic_write_json
 from nanorheo.io.table import write_table
 from nanorheo.md.build import volume_fraction
 from nanorheo.run import srd_shear
+from nanorheo.run.common import check_resumable, fingerprint
 from nanorheo.theory.periodic import yeh_hummer
 from nanorheo.theory.suspension import einstein_batchelor, krieger_dougherty
 
@@ -152,7 +153,7 @@ def _check_points(points: list[tuple[cfg.Config, Path | None]]) -> None:
     """Before the first run of a study: every point's directory may hold only its own run."""
     for config, sub in points:
         if sub is not None and sub.exists():
-            srd_shear.check_resumable(sub, srd_shear.fingerprint(config), fresh=False)
+            check_resumable(sub, fingerprint(config), fresh=False)
 
 
 def peclet(config: cfg.Config, shear_rate: float) -> dict:
