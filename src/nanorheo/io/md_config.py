@@ -25,6 +25,9 @@ from nanorheo.md.build import MAX_PACKING
 REPORT_SOLVENT_VISCOSITY = 1.01
 #: Nosé–Hoover period of the NPT preparation [tau] and its barostat period [tau]
 NPT_TAU, NPT_TAU_P = 0.5, 5.0
+#: Verlet skin of the neighbour lists [sigma] (LAMMPS' inputs: 0.3 for LJ, 1.0 with
+#: nanoparticles)
+SKIN_LJ, SKIN_SUSPENSION = 0.3, 1.0
 
 
 class SolventSection(_Section):
@@ -181,18 +184,25 @@ class MDConfig(_Section):
                                   "(LAMMPS pair_style colloid has no tail correction)")
             edge = suspension_box(np_.radius, np_.count, np_.volume_fraction).Lx
             reach = max(np_.pair_cut, np_.solvent_cut)
-            if reach >= 0.5 * edge:
+            if reach + SKIN_SUSPENSION >= 0.5 * edge:
                 name = "r_cut_nn" if np_.pair_cut >= np_.solvent_cut else "r_cut_ns"
                 raise ConfigError(f"md.nanoparticles.{name}", reach,
-                                  f"must be < half the box edge {0.5 * edge:.4g} (minimum image;"
-                                  " add nanoparticles or lower the cutoff)")
+                                  f"must be < half the box edge less the skin "
+                                  f"{0.5 * edge - SKIN_SUSPENSION:.4g} (box {edge:.4g}; minimum "
+                                  "image: add nanoparticles or lower the cutoff)")
             if implicit and m.prepare.npt_steps:
                 raise ConfigError("md.prepare.npt_steps", m.prepare.npt_steps,
                                   "must be 0 with md.solvent.model = 'implicit' (no solvent "
                                   "holds the pressure)")
-        if m.solvent.r_cut >= 0.5 * edge:
+        skin = SKIN_SUSPENSION if np_ is not None else SKIN_LJ
+        if m.solvent.r_cut + skin >= 0.5 * edge:
             raise ConfigError("md.solvent.r_cut", m.solvent.r_cut,
-                              f"must be < half the box edge {0.5 * edge:.4g}")
+                              f"must be < half the box edge less the skin "
+                              f"{0.5 * edge - skin:.4g} (box {edge:.4g})")
+        if implicit and m.method.kind not in ("langevin", "baoab"):
+            raise ConfigError("md.method.kind", m.method.kind, "must be 'langevin' or 'baoab' "
+                              "with md.solvent.model = 'implicit' (the solvent's friction and "
+                              "noise)")
         r = self.run
         block = r.production_steps // r.blocks
         for name in ("msd_every", "rdf_every"):

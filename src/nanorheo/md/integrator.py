@@ -111,8 +111,12 @@ class Integrator(IntegratorBase):
         return out
 
     def state_dict(self) -> dict:
-        out = {f"method{k}/{name}": v for k, m in enumerate(self.methods)
-               for name, v in m.state_dict().items()}
+        if self._state is None:  # not bound yet: the states a checkpoint brought, as they came
+            out = {f"method{k}/{name}": v for k, saved in self._pending.items()
+                   for name, v in saved.items()}
+        else:
+            out = {f"method{k}/{name}": v for k, m in enumerate(self.methods)
+                   for name, v in m.state_dict().items()}
         for k, nl in enumerate(self._lists()):
             out.update({f"nlist{k}/{name}": v for name, v in nl.state_dict().items()})
         return out
@@ -137,10 +141,28 @@ class Integrator(IntegratorBase):
                 self.methods[k].load_state_dict(saved)
             self._pending = {}
 
+    def _stop_if_not_finite(self, state, timestep: int) -> None:
+        """A SimulationError naming the lowest particle id with a NaN or inf position,
+        velocity or force (or the box), if there is one."""
+        for label, a in (("position", state.positions), ("velocity", state.velocities),
+                         ("force on", self.forces)):
+            bad = ~np.isfinite(a).all(axis=1)
+            if bad.any():
+                raise SimulationError(
+                    f"step {timestep}: non-finite {label} particle id "
+                    f"{int(state.ids[bad].min())} ({int(bad.sum())} particles): the state is "
+                    "lost; reduce md.dt or check the input")
+        if not np.isfinite(state.box.lengths).all():
+            raise SimulationError(f"step {timestep}: non-finite box edges "
+                                  f"{state.box.lengths.tolist()}: the state is lost")
+
     def compute_forces(self, state, timestep: int = 0) -> None:
-        """Sum every force at the current positions, at the box's current offset."""
+        """Sum every force at the current positions, at the box's current offset; a NaN or inf
+        in the state (seen in the box or the energy, O(1)) stops the run naming the particle."""
         if not self.force_list:
             return
+        if not np.isfinite(state.box.volume):
+            self._stop_if_not_finite(state, timestep)
         x = state.positions if state.wrapped else state.box.wrapped(state.positions)
         typeid, radius = state.typeid, state.radius
         closest = np.inf
@@ -157,6 +179,8 @@ class Integrator(IntegratorBase):
                     f" ({f.label}); reduce md.dt or remove the overlap")
         self.closest = min(self.closest, closest)
         self.potential_energy = float(self._energy.sum())
+        if not np.isfinite(self.potential_energy):
+            self._stop_if_not_finite(state, timestep)
         self.virial_xz = float(self._virial.sum())
         if self._tensor is not None:
             self.virial = self._tensor.sum(axis=0)

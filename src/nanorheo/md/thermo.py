@@ -64,9 +64,10 @@ def thermo(state, integrator) -> dict[str, float]:
 class StressCorrelation(Operation):
     """Green–Kubo shear viscosity of an MD run: every ``period`` steps the off-diagonal
     pressure tensor (xy, xz, yz) goes into a multiple-tau correlator, a fresh one per block of
-    ``block_steps`` steps from step ``start`` on (``blocks`` holds each finished block's correlation); eta per block
-    is V/kT int_0^t_max <P_ab(0) P_ab(t)> dt (:func:`nanorheo.analysis.correlator.
-    green_kubo_viscosity`), their block mean and error the result."""
+    ``block_steps`` steps from step ``start`` on (``blocks`` holds each finished block's
+    correlation); eta per block is V/kT int_0^t_max <P_ab(0) P_ab(t)> dt
+    (:func:`nanorheo.analysis.correlator.green_kubo_viscosity`), their block mean and error
+    the result."""
 
     name = "stress_correlation"
 

@@ -24,7 +24,14 @@ from nanorheo.analysis.msd import diffusion_from_msd, msd
 from nanorheo.analysis.rdf import first_peak, rdf_frame
 from nanorheo.health import HealthMonitor
 from nanorheo.io.files import atomic_write_json
-from nanorheo.io.md_config import NPT_TAU, NPT_TAU_P, REPORT_SOLVENT_VISCOSITY, MDConfig
+from nanorheo.io.md_config import (
+    NPT_TAU,
+    NPT_TAU_P,
+    REPORT_SOLVENT_VISCOSITY,
+    SKIN_LJ,
+    SKIN_SUSPENSION,
+    MDConfig,
+)
 from nanorheo.md.build import lj_liquid, suspension
 from nanorheo.md.health import md_checks
 from nanorheo.md.thermo import StressCorrelation, thermo
@@ -34,8 +41,6 @@ from nanorheo.simulation import Simulation
 from nanorheo.theory.periodic import yeh_hummer
 from nanorheo.trigger import Periodic
 
-#: Verlet skin of the neighbour lists [sigma] (LAMMPS: 0.3 for LJ, 1.0 with nanoparticles)
-SKIN_LJ, SKIN_SUSPENSION = 0.3, 1.0
 #: Langevin damping of the relax phase [tau] (LAMMPS' shared build input: 0.5)
 RELAX_DAMP = 0.5
 #: the LJ solvent's A_ss in pair_style colloid: A / 36 = 4 epsilon
