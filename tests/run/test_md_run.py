@@ -6,6 +6,7 @@ from __future__ import annotations
 import copy
 import json
 import math
+from pathlib import Path
 
 import gsd.hoomd
 import numpy as np
@@ -174,3 +175,22 @@ def test_lj_liquid_run_measures_green_kubo_and_g(tmp_path):
     assert 1.0 < m["g_peak_position"]["value"] < 1.2 and m["g_peak_height"]["value"] > 2.0
     drift = next(c for c in res["health"]["checks"] if c["name"] == "energy-drift")
     assert drift["measured"] < 1e-3  # Nosé–Hoover keeps its conserved energy
+
+
+EXAMPLES = sorted((Path(__file__).resolve().parents[2] / "examples" / "md").glob("*.toml"))
+
+
+@pytest.mark.parametrize("path", EXAMPLES, ids=lambda p: p.name)
+def test_md_example_runs_shortened(path):
+    from nanorheo.io.config import load
+
+    config = load(path)
+    assert isinstance(config, MDConfig)
+    data = config.model_dump(mode="json", exclude_none=True)
+    npt = config.md.prepare.npt(config.suspension and not config.implicit)
+    data["md"]["prepare"].update(relax_steps=5, npt_steps=5 if npt else 0)
+    data["md"]["measure"].update(msd_every=10, rdf_every=10, green_kubo_every=1)
+    data["run"] = {"equilibration_steps": 0, "production_steps": 20, "blocks": 2,
+                   "sample_every": 10}
+    res = md_run.run(parse(data), None, progress=False)
+    assert res["steps"] == res["phases"]["run"] + 20 and res["status"] in ("complete", "warning")

@@ -83,3 +83,58 @@ def convergence_plot(path: str | Path, h: np.ndarray, error: np.ndarray, order: 
     fig.tight_layout()
     save_figure(fig, path)
     plt.close(fig)
+
+
+def _pyplot():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def rdf_plot(path: str | Path, curves: dict, column: str, title: str,
+             implicit: bool = True) -> None:
+    """g(r) curves per volume fraction (``curves[phi] = (explicit table, implicit table)``,
+    each a dict with ``r`` and ``column``): explicit black, implicit red (the report's Fig. 11
+    colours), one line style per phi."""
+    plt = _pyplot()
+    styles = ("-.", "--", "-", ":")
+    fig, ax = plt.subplots(figsize=(6, 4), dpi=120)
+    for k, (phi, (ex, im)) in enumerate(sorted(curves.items())):
+        style = styles[k % len(styles)]
+        ax.plot(ex["r"], ex[column], style, color="k", label=f"explicit, phi {phi:.2f}")
+        if implicit:
+            ax.plot(im["r"], im[column], style, color="C3", label=f"implicit, phi {phi:.2f}")
+    ax.set_xlabel(r"r [$\sigma$]")
+    ax.set_ylabel(column)
+    ax.set_title(title, fontsize=9)
+    ax.legend(frameon=False, fontsize=7)
+    fig.tight_layout()
+    save_figure(fig, path)
+    plt.close(fig)
+
+
+def diffusion_plot(path: str | Path, rows: list[dict], fits: dict) -> None:
+    """D/D0 against phi_v per Hamaker pair with error bars, the fitted lines and Cichocki &
+    Felderhof's 1 - 2.1 phi (the report's Fig. 12)."""
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(6, 4), dpi=120)
+    pairs = sorted({r["pair"] for r in rows})
+    grid = np.linspace(0.0, max(r["phi"] for r in rows) * 1.05, 50)
+    for k, name in enumerate(pairs):
+        sel = [r for r in rows if r["pair"] == name]
+        ax.errorbar([r["phi"] for r in sel], [r["D_over_D0"] for r in sel],
+                    yerr=[r["D_over_D0_err"] for r in sel], fmt="os"[k % 2], ms=5, capsize=3,
+                    color=f"C{k}", label=f"A_nn {sel[0]['A_nn']:.3g}, A_ns {sel[0]['A_ns']:.3g}")
+        if name in fits:
+            f = fits[name]
+            ax.plot(grid, f["intercept"] + f["slope"] * grid, "-", color=f"C{k}", lw=0.8)
+    ax.plot(grid, 1.0 - 2.1 * grid, "--", color="k", label="1 - 2.1 phi (Cichocki–Felderhof)")
+    ax.set_xlabel(r"$\phi_v$")
+    ax.set_ylabel(r"$D / D_0$")
+    ax.legend(frameon=False, fontsize=8)
+    fig.tight_layout()
+    save_figure(fig, path)
+    plt.close(fig)

@@ -216,6 +216,25 @@ def _parser() -> argparse.ArgumentParser:
     sq.add_argument("--threads", type=int, default=None)
     sq.add_argument("--json", action="store_true")
 
+    for name, what, phi in (("md-structure", "g_nn(r), g_ns(r): explicit against implicit "
+                             "solvent (report Fig. 11)", "0.12,0.25,0.39"),
+                            ("md-diffusion", "nanoparticle D(phi_v)/D0 per Hamaker pair "
+                             "(report Fig. 12)", "0.05,0.12,0.25,0.39")):
+        mp = stsub.add_parser(name, help=f"explicit-solvent MD: {what}")
+        mp.add_argument("config", nargs="?", help="base [md] TOML (default: a = 2.5 sigma, the "
+                        "report's cutoffs, studies.md.STUDY_BASE)")
+        mp.add_argument("--phi", default=phi, help="comma-separated volume fractions")
+        mp.add_argument("--steps", type=int, default=None,
+                        help="production steps per point (default: the base's)")
+        mp.add_argument("--edge", type=float, default=None,
+                        help="box edge each point fills [sigma] (default 28)")
+        if name == "md-diffusion":
+            mp.add_argument("--pairs", default="hard-sphere-like,same-density",
+                            help="Hamaker pairs: hard-sphere-like (1, 72), same-density "
+                                 "(12.9, 258), gel (4 pi^2, 450)")
+        mp.add_argument("--out", default=None, help=f"output directory (default: runs/{name})")
+        mp.add_argument("--threads", type=int, default=None)
+
     v = sub.add_parser("validate", help="physics validation suites")
     vsub = v.add_subparsers(dest="solver", required=True)
     vs = vsub.add_parser("srd", help="SRD: conservation, Maxwell-Boltzmann, viscosity, ...")

@@ -27,6 +27,8 @@ def command(args) -> int:
         return _study_viscosity_k(args)
     if args.study == "pair-squeeze":
         return _study_pair_squeeze(args)
+    if args.study in ("md-structure", "md-diffusion"):
+        return _study_md(args)
 
     phis = numbers(args.phi, "--phi")
     require(len(phis) >= 2, "--phi", args.phi, "needs at least 2 volume fractions")
@@ -132,6 +134,42 @@ def _study_fem(args) -> int:
         print(f"observed order {conv['order']:.2f} (successive "
               f"{', '.join(f'{o:.2f}' for o in conv['observed_orders'])}), K extrapolated "
               f"{conv['K_extrapolated']:.5f}")
+    print(f"tables, plots and JSON in {out}/", file=sys.stderr)
+    return 0
+
+
+def _study_md(args) -> int:
+    from nanorheo.studies import md as md_studies
+
+    phis = numbers(args.phi, "--phi")
+    require(len(phis) >= 1, "--phi", args.phi, "needs at least one volume fraction")
+    base = base_config(args.config) or md_studies.STUDY_BASE
+    require("md" in base, "config", args.config, "must be an [md] input")
+    if args.steps is not None:
+        require(args.steps >= 1000, "--steps", args.steps, "must be >= 1000")
+        base = {**base, "run": {**base.get("run", {}), "production_steps": args.steps}}
+    edge = md_studies.EDGE if args.edge is None else args.edge
+    require(edge > 0, "--edge", edge, "must be > 0")
+    out = output_dir(args.out or Path("runs") / args.study, "--out")
+    if args.study == "md-structure":
+        res = md_studies.structure(phis, base, out, args.threads, edge)
+        print_table(res["points"], [
+            ("phi", "phi", 7, ".4f"), ("N", "nanoparticles", 5, "d"),
+            ("r_ex", "explicit_g_nn_r", 8, ".3f"), ("err", "explicit_g_nn_r_err", 6, ".3f"),
+            ("r_im", "implicit_g_nn_r", 8, ".3f"), ("err", "implicit_g_nn_r_err", 6, ".3f"),
+            ("dr/err", "difference_r_sigmas", 7, ".1f"),
+            ("h_ex", "explicit_g_nn_h", 7, ".3f"), ("h_im", "implicit_g_nn_h", 7, ".3f"),
+            ("dh/err", "difference_h_sigmas", 7, ".1f"),
+            ("r_ns", "g_ns_r", 7, ".3f"), ("h_ns", "g_ns_h", 7, ".3f")])
+    else:
+        pairs = [p.strip() for p in args.pairs.split(",") if p.strip()]
+        res = md_studies.diffusion(phis, pairs, base, out, args.threads, edge)
+        print_table(res["points"], [("pair", "pair", 18, "s"), ("phi", "phi", 7, ".4f"),
+                                    ("D/D0", "D_over_D0", 8, ".4f"),
+                                    ("stderr", "D_over_D0_err", 8, ".4f")])
+        for name, f in res["fits"].items():
+            print(f"{name}: D/D0 = {f['intercept']:.3f} + ({f['slope']:.2f} ± "
+                  f"{f['slope_err']:.2f}) phi (Cichocki–Felderhof {f['cichocki_felderhof']})")
     print(f"tables, plots and JSON in {out}/", file=sys.stderr)
     return 0
 

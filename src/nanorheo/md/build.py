@@ -162,8 +162,11 @@ NANOPARTICLE_MATERIAL_DENSITY = 1.0
 #: solvent atoms closer than radius + this [sigma] to a nanoparticle centre are removed when the
 #: suspension is merged (U_ns there ~ +1 kT for A_ns = 72; LAMMPS' shared build input)
 SOLVENT_DELETE_MARGIN = 0.7
-#: the packing keeps nanoparticle surfaces at least 2 x this [sigma] apart at the start
+#: the packing keeps nanoparticle surfaces at least 2 x this [sigma] apart at the start (less
+#: where the inflated spheres would pass :data:`MARGIN_PACKING`)
 PACKING_MARGIN = 0.5
+#: the largest volume fraction of the margin-inflated spheres the packing is asked for
+MARGIN_PACKING = 0.5
 
 
 def nanoparticle_species(radius: float) -> Species:
@@ -185,14 +188,17 @@ def suspension_box(radius: float, count: int, phi: float) -> Box:
 def suspension(radius: float, count: int, phi: float, solvent_density: float | None, kT: float,
                seed: int = 0, delete_within: float | None = None) -> State:
     """The report's suspension (section III): ``count`` nanoparticles of ``radius`` at random,
-    their surfaces >= 2 x :data:`PACKING_MARGIN` apart, in the cubic box of phi_v, merged with
+    their surfaces >= 2 x :data:`PACKING_MARGIN` apart (less at high phi_v), in the cubic box
+    of phi_v, merged with
     a solvent fcc lattice of about ``solvent_density`` (its cells fitted to the box edge), the
     solvent atoms within ``delete_within`` (default radius + :data:`SOLVENT_DELETE_MARGIN`) of a
     nanoparticle centre removed; thermal velocities at ``kT``. ``solvent_density=None`` gives
     the implicit-solvent twin: the same nanoparticles in the same box, no solvent (for one
     ``seed`` both hold the same packing). Nanoparticles carry ids 0..count-1."""
     box = suspension_box(radius, count, phi)
-    centers = random_packing(box, radius + PACKING_MARGIN, n=count, seed=seed)
+    fits = radius * ((MARGIN_PACKING / phi) ** (1.0 / 3.0) - 1.0)
+    margin = min(PACKING_MARGIN, max(fits, 0.0))
+    centers = random_packing(box, radius + margin, n=count, seed=seed)
     species = [nanoparticle_species(radius)]
     x, typeid = centers, np.zeros(count, dtype=np.int32)
     if solvent_density is not None:

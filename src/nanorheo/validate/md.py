@@ -19,12 +19,13 @@ LAMMPS_NPT_ENERGY = -4.39
 
 
 def _simulation(method, cells: int, density: float, kT: float, r_cut: float = 2.5,
-                mode: str = "shift", seed: int = 1, threads: int | None = None):
+                mode: str = "shift", seed: int = 1, threads: int | None = None,
+                tail: bool = False):
     from nanorheo import Simulation, force, md, nlist
     from nanorheo.md.build import lj_liquid
 
     state = lj_liquid(density, (cells, cells, cells), kT, seed=seed)
-    lj = force.LJ(nlist.Multi(buffer=0.3), default_r_cut=r_cut, mode=mode)
+    lj = force.LJ(nlist.Multi(buffer=0.3), default_r_cut=r_cut, mode=mode, tail=tail)
     lj.params[("lj", "lj")] = dict(epsilon=1.0, sigma=1.0)
     integ = md.Integrator(0.005, methods=[method], forces=[lj], virial_tensor=True)
     sim = Simulation(state, seed=seed, threads=threads)
@@ -42,12 +43,17 @@ def _series(sim, integ, blocks: int, steps: int) -> list[dict]:
     return out
 
 
-def nve_drift(threads=None, steps: int = 100_000) -> Check:
-    """NVE of an LJ liquid (864 atoms, rc 2.5 shifted, melted at kT ~ 0.7, dt 0.005): the
-    drift of the conserved energy over ``steps`` (slope of a linear fit x the run time)."""
+#: the report's solvent cutoff [sigma]
+REPORT_SOLVENT_CUT = 3.0
+
+
+def nve_drift(threads=None, steps: int = 100_000, r_cut: float = REPORT_SOLVENT_CUT) -> Check:
+    """NVE of an LJ liquid (864 atoms, ``r_cut`` shifted (the report's 3.0), melted at
+    kT ~ 0.7, dt 0.005): the drift of the conserved energy over ``steps`` (slope of a linear
+    fit x the run time)."""
     from nanorheo import md
 
-    sim, integ = _simulation(md.methods.NVE(), 6, 0.8442, 1.44, threads=threads)
+    sim, integ = _simulation(md.methods.NVE(), 6, 0.8442, 1.44, r_cut=r_cut, threads=threads)
     sim.run(2000, progress=False)
     every = 500
     series = _series(sim, integ, steps // every, every)
@@ -56,7 +62,7 @@ def nve_drift(threads=None, steps: int = 100_000) -> Check:
     t = np.arange(1, len(e) + 1) * every * 0.005
     drift = float(np.polyfit(t, e, 1)[0] * (t[-1] - t[0]))
     return Check("nve-drift-lj", abs(drift) < 1e-4,
-                 f"drift {drift:+.2e} eps/particle over {steps} steps (fluctuation "
+                 f"drift {drift:+.2e} eps/particle over {steps} steps, rc {r_cut} (fluctuation "
                  f"{e.std():.1e}, T {np.mean([s['temperature'] for s in series]):.3f})",
                  "|drift| < 1e-4 eps per particle", {"drift": drift, "spread": float(e.std())})
 
@@ -119,15 +125,15 @@ def npt_density(threads=None, equilibrate: int = 20_000, sample: int = 40_000) -
 TRIPLE_POINT_VISCOSITY = 3.24
 
 
-def green_kubo(threads=None, blocks: int = 10, block_steps: int = 50_000,
-               r_cut: float = 2.5) -> Check:
-    """Green–Kubo viscosity of the LJ liquid at the triple point (864 atoms, rc ``r_cut``
-    shifted, NVE after Nosé–Hoover equilibration), the stress sampled every 5 steps, the
-    integral to 2 tau, ``blocks`` independent correlators for the error."""
+def _green_kubo_eta(density: float, kT: float, r_cut: float, threads, blocks: int,
+                    block_steps: int) -> tuple[float, float, float, int]:
+    """(eta, its error, the mean kT, atoms) by Green–Kubo of 864 LJ atoms at ``density``
+    (rc ``r_cut`` shifted, NVE after Nosé–Hoover equilibration at ``kT``): the stress every
+    5 steps, the integral to 2 tau, ``blocks`` independent correlators for the error."""
     from nanorheo import md
     from nanorheo.md.thermo import StressCorrelation
 
-    sim, integ = _simulation(md.methods.NoseHoover(kT=0.722, tau=0.5), 6, 0.8442, 1.44,
+    sim, integ = _simulation(md.methods.NoseHoover(kT=kT, tau=0.5), 6, density, 2.0 * kT,
                              r_cut=r_cut, threads=threads)
     sim.run(10_000, progress=False)
     n = sim.state.N
@@ -141,11 +147,127 @@ def green_kubo(threads=None, blocks: int = 10, block_steps: int = 50_000,
         sim.run(block_steps, progress=False)
         kT.append(sim.state.temperature())
     eta, err = gk.viscosity(sim.state.box.volume, float(np.mean(kT)), 2.0)
+    return eta, err, float(np.mean(kT)), n
+
+
+def green_kubo(threads=None, blocks: int = 10, block_steps: int = 50_000,
+               r_cut: float = 2.5) -> Check:
+    """Green–Kubo viscosity of the LJ liquid at the triple point (:func:`_green_kubo_eta`)
+    against Ferrario et al. within 5 %."""
+    eta, err, kT, n = _green_kubo_eta(0.8442, 0.722, r_cut, threads, blocks, block_steps)
     dev = eta / TRIPLE_POINT_VISCOSITY - 1.0
     return Check("green-kubo-triple-point", abs(dev) < 0.05,
-                 f"eta {eta:.3f} ± {err:.3f} ({100 * dev:+.1f} %) at kT {np.mean(kT):.3f}, "
+                 f"eta {eta:.3f} ± {err:.3f} ({100 * dev:+.1f} %) at kT {kT:.3f}, "
                  f"rc {r_cut}, {n} atoms", f"{TRIPLE_POINT_VISCOSITY} within 5 % (full LJ)",
-                 {"eta": eta, "error": err, "kT": float(np.mean(kT))})
+                 {"eta": eta, "error": err, "kT": kT})
+
+
+#: LAMMPS SLLOD viscosity of the report's solvent (T = 1, rho = 0.657, lj/cut 3.0) at
+#: gamma_dot = 0.05 / tau (quoted by issue 23) and the report's eta_s [m/(sigma tau)]
+LAMMPS_SOLVENT_VISCOSITY = (1.12, 0.03)
+REPORT_SOLVENT_VISCOSITY = (1.01, 0.02)
+
+
+def green_kubo_solvent(threads=None, blocks: int = 10, block_steps: int = 50_000) -> Check:
+    """Green–Kubo viscosity of the report's solvent (kT = 1 at the NPT density at P = 0.1,
+    rc 3 shifted) against LAMMPS' SLLOD value on the same system within 3 combined standard
+    errors; the report's eta_s beside it."""
+    rho = LAMMPS_NPT_DENSITY[0]
+    eta, err, kT, n = _green_kubo_eta(rho, 1.0, REPORT_SOLVENT_CUT, threads, blocks,
+                                      block_steps)
+    ref, ref_err = LAMMPS_SOLVENT_VISCOSITY
+    z = (eta - ref) / math.hypot(err, ref_err)
+    z_report = (eta - REPORT_SOLVENT_VISCOSITY[0]) / math.hypot(err, REPORT_SOLVENT_VISCOSITY[1])
+    return Check("green-kubo-report-solvent", abs(z) < 3.0,
+                 f"eta {eta:.3f} ± {err:.3f} at rho {rho}, kT {kT:.3f}, rc 3, {n} atoms: "
+                 f"{z:+.1f} sigma from LAMMPS SLLOD {ref} ± {ref_err}, {z_report:+.1f} sigma "
+                 f"from the report's {REPORT_SOLVENT_VISCOSITY[0]}",
+                 f"LAMMPS SLLOD {ref} ± {ref_err} within 3 sigma",
+                 {"eta": eta, "error": err, "z_lammps": z, "z_report": z_report})
+
+
+#: liquid state points (kT, rho) of the equation-of-state check, each with P >= 1
+EOS_POINTS = ((1.2, 0.85), (1.5, 0.8), (2.0, 0.7))
+#: the cutoff of the equation-of-state runs [sigma] (unshifted, with tail corrections)
+EOS_CUT = 4.0
+
+
+def equation_of_state(threads=None, blocks: int = 20, block_steps: int = 1000) -> Check:
+    """U/N and P of 864 LJ atoms (rc 4 unshifted + tail corrections, Nosé–Hoover) at
+    :data:`EOS_POINTS` against the Thol et al. 2016 equation of state (teqp) within 0.02 eps and
+    0.02 eps/sigma^3; Johnson et al. 1993 beside it."""
+    import teqp
+
+    from nanorheo import md
+    from nanorheo.md.thermo import thermo
+
+    eos = {k: teqp.make_model({"kind": k, "model": {}})
+           for k in ("LJ126_TholJPCRD2016", "LJ126_Johnson1993")}
+    z = np.array([1.0])
+    rows, ok = [], True
+    for kT, rho in EOS_POINTS:
+        sim, integ = _simulation(md.methods.NoseHoover(kT=kT, tau=0.5), 6, rho, kT,
+                                 r_cut=EOS_CUT, mode="none", threads=threads, tail=True)
+        sim.run(5000, progress=False)
+        u, p = [], []
+        for _ in range(blocks):
+            bu, bp = [], []
+            for _ in range(block_steps // 50):
+                sim.run(50, progress=False)
+                t = thermo(sim.state, integ)
+                bu.append(t["potential_energy"] / sim.state.N)
+                bp.append(t["pressure"])
+            u.append(np.mean(bu))
+            p.append(np.mean(bp))
+        (um, ue), (pm, pe) = block_mean(u), block_mean(p)
+        ref = {k: (kT * float(m.get_Ar10(kT, rho, z)),
+                   rho * kT * (1.0 + float(m.get_Ar01(kT, rho, z)))) for k, m in eos.items()}
+        tu, tp = ref["LJ126_TholJPCRD2016"]
+        ok &= abs(um - tu) < 0.02 and abs(pm - tp) < 0.02
+        rows.append({"kT": kT, "rho": rho, "U": um, "U_err": ue, "P": pm, "P_err": pe,
+                     "U_thol": tu, "P_thol": tp, "U_johnson": ref["LJ126_Johnson1993"][0],
+                     "P_johnson": ref["LJ126_Johnson1993"][1]})
+    text = "; ".join(f"T {r['kT']} rho {r['rho']}: U {r['U']:.4f} ± {r['U_err']:.4f} "
+                     f"(Thol {r['U_thol']:.4f}), P {r['P']:.4f} ± {r['P_err']:.4f} "
+                     f"(Thol {r['P_thol']:.4f})" for r in rows)
+    return Check("eos-lj", bool(ok), text, "U/N within 0.02 eps, P within 0.02 eps/sigma^3 of "
+                 "Thol et al. 2016 at three points", {"points": rows})
+
+
+def nve_drift_suspension(threads=None, steps: int = 100_000) -> Check:
+    """NVE at dt 0.005 of 10 nanoparticles of a = 5 at phi_v 0.25 in ~8 700 solvent atoms
+    (A_nn 1, A_ns 72; cutoffs 3, a + 4 and 12.5: the benchmark input's, as 5 a needs a box
+    of > 52 sigma), after relax, NPT and 5 000 Nosé–Hoover steps: the conserved energy's drift
+    per particle over ``steps`` (linear fit of log.csv-like samples)."""
+    from nanorheo.io.config import parse
+    from nanorheo.md.thermo import thermo
+    from nanorheo.run import md as md_run
+
+    config = parse({"seed": 5, "md": {
+        "nanoparticles": {"count": 10, "radius": 5.0, "volume_fraction": 0.25,
+                          "r_cut_nn": 12.5},
+        "solvent": {"density": 0.66}, "method": {"kind": "nose-hoover"},
+        "prepare": {"relax_steps": 1000, "npt_steps": 10_000}},
+        "run": {"equilibration_steps": 5000, "production_steps": 10_000, "blocks": 2}})
+    job = md_run.build(config, threads)
+    job.advance(job.production.start)
+    integ = job.integrator
+    integ.methods = [md_run.md.methods.NVE()]
+    integ.select(job.sim.state)
+    every = 500
+    e, temps = [], []
+    for _ in range(steps // every):
+        job.sim.run(every, progress=False)
+        t = thermo(job.sim.state, integ)
+        e.append(t["conserved"] / job.sim.state.N)
+        temps.append(t["temperature"])
+    e = np.array(e)
+    time = np.arange(1, len(e) + 1) * every * config.dt
+    drift = float(np.polyfit(time, e, 1)[0] * (time[-1] - time[0]))
+    return Check("nve-drift-suspension", abs(drift) < 1e-4,
+                 f"drift {drift:+.2e} eps/particle over {steps} steps ({job.sim.state.N} "
+                 f"particles, T {np.mean(temps):.3f}, fluctuation {e.std():.1e})",
+                 "|drift| < 1e-4 eps per particle", {"drift": drift, "spread": float(e.std())})
 
 
 def checks(threads: int | None = None) -> dict[str, Callable]:
@@ -155,6 +277,9 @@ def checks(threads: int | None = None) -> dict[str, Callable]:
         "nvt-langevin": lambda: thermostat("langevin", threads),
         "npt-density-lj": lambda: npt_density(threads),
         "green-kubo-triple-point": lambda: green_kubo(threads),
+        "green-kubo-report-solvent": lambda: green_kubo_solvent(threads),
+        "eos-lj": lambda: equation_of_state(threads),
+        "nve-drift-suspension": lambda: nve_drift_suspension(threads),
     }
 
 
