@@ -22,6 +22,8 @@ TEMPERATURE_WARN, TEMPERATURE_STOP = 0.02, 0.5
 DRIFT_WARN, DRIFT_STOP = 0.02, 0.5
 #: change of the conserved energy since the production began / (N kT): warn, stop
 ENERGY_WARN, ENERGY_STOP = 1e-3, 0.1
+#: neighbour-list builds per 100 steps beyond which the skin is too thin: warn
+BUILDS_WARN = 50.0
 
 
 class EnergyDrift(Check):
@@ -72,14 +74,15 @@ def md_checks(integrator, kT: float, start: int, thermostatted: bool,
     checks: list[Check] = [Finite(arrays)]
     if thermostatted:
         temperature = MeanNear("temperature", "mean kinetic temperature (3N - 3 degrees of "
-                               "freedom) against kT, relative", lambda sim: sim.state.temperature(),
-                               kT, TEMPERATURE_WARN, TEMPERATURE_STOP, start)
+                                      "freedom) against kT, relative",
+                               lambda sim: sim.state.temperature(), kT, TEMPERATURE_WARN,
+                               TEMPERATURE_STOP, start)
         checks += [temperature, Drift(temperature, DRIFT_WARN, DRIFT_STOP)]
     if conserving:
         checks.append(EnergyDrift(integrator, kT, start))
     checks.append(Gauge("neighbour-builds", "neighbour-list builds per 100 steps (a rebuild when "
                         "a particle moved half the skin)", lambda sim: _builds(sim, integrator),
-                        warn=100.0))
+                        warn=BUILDS_WARN))
     return checks
 
 

@@ -180,19 +180,28 @@ def bin_collections(x, L, collection, ncell, cell_offset):
     return order, cstart
 
 
+#: runs of cells the neighbour search hands to the threads (each with its own buffers; the rows do
+#: not depend on it or on the thread count)
+CELL_CHUNKS = 256
+
+
 @njit(parallel=True, cache=True)
 def multi_neighbor_rows(x, L, typeid, rc2, ncell, cell_offset, reach, order, cstart, first,
                         capacity, rows, counts, segment):
     """Neighbour rows for particles of disparate sizes, in the manner of LAMMPS ``neighbor
-    multi`` (Shire, Hanley & Stratford, Comput. Part. Mech. 8, 1 (2021)): particle i of type A
-    searches the particles of each type B in B's own cell grid, ``reach[A, B, d]`` cells either
-    side along axis d (the whole axis once when the stencil would wrap onto itself); j is a
-    neighbour when r^2 < ``rc2[ti, tj]`` (the list cutoff of the type pair; 0: never). Row i is
-    written to ``rows[first[i]:first[i] + capacity[i]]`` (the slot after it is scratch) in a
-    fixed order (types, cells, index), ``counts[i]`` = its full length (more than the
-    capacity: the row was cut short), ``segment[i, b]`` = where its neighbours of type b
-    begin (``segment[i, T]`` = its length).
-    Positions wrapped into the box; grids and order from :func:`bin_collections`."""
+    multi`` (Shire, Hanley & Stratford, Comput. Part. Mech. 8, 1 (2021)): the particles of
+    type A in a cell of A's grid search the particles of each type B in B's own grid, over the
+    B cells that the A cell's extent widened by the cutoff covers (``reach[A, B, d]`` cells
+    either side for equal grids; the whole axis once when the stencil would wrap onto itself);
+    j is a neighbour when r^2 < ``rc2[ti, tj]`` (the list cutoff of the type pair; 0: never).
+    The work is cell-major: each (cell, type) stencil's candidates are gathered once into a
+    contiguous buffer, then every particle of the cell runs over it (distances in one
+    vectorisable pass, the row written in a second). Row i is written to
+    ``rows[first[i]:first[i] + capacity[i]]`` in a fixed order
+    (types, cells, index), ``counts[i]`` = its full length (more than the capacity: the row was
+    cut short), ``segment[i, b]`` = where its neighbours of type b begin (``segment[i, T]`` =
+    its length). Positions wrapped into the box; grids and order from
+    :func:`bin_collections`."""
     n = x.shape[0]
     ntypes = ncell.shape[0]
     half = 0.5 * L
@@ -200,44 +209,126 @@ def multi_neighbor_rows(x, L, typeid, rc2, ncell, cell_offset, reach, order, cst
     for q in prange(n):
         for d in range(3):
             xs[q, d] = x[order[q], d]
-    for i in prange(n):
-        k = 0
-        base = first[i]
-        last = capacity[i]  # a spare slot past the capacity takes the rejected writes
-        ti = typeid[i]
-        xi, yi, zi = x[i, 0], x[i, 1], x[i, 2]
+    total = cell_offset[ntypes]
+    grid = np.empty(total, dtype=np.int64)  # the type whose grid each flat cell belongs to
+    for a in range(ntypes):
+        for c in range(cell_offset[a], cell_offset[a + 1]):
+            grid[c] = a
+    # per-thread candidate buffers, as long as the largest stencil can hold
+    fullest = np.zeros(ntypes, dtype=np.int64)
+    for b in range(ntypes):
+        for c in range(cell_offset[b], cell_offset[b + 1]):
+            fullest[b] = max(fullest[b], cstart[c + 1] - cstart[c])
+    longest = 1
+    for a in range(ntypes):
+        for b in range(ntypes):
+            if rc2[a, b] == 0.0:
+                continue
+            cells = 1
+            for d in range(3):
+                wa, wb = L[d] / ncell[a, d], L[d] / ncell[b, d]
+                span = 2 * reach[a, b, d] + 1 if a == b else \
+                    int(math.ceil((wa + 2.0 * math.sqrt(rc2[a, b])) / wb)) + 2
+                cells *= min(span, ncell[b, d])
+            have = cstart[cell_offset[b + 1]] - cstart[cell_offset[b]]
+            longest = max(longest, min(have, cells * fullest[b]))
+    chunks = min(total, CELL_CHUNKS)  # each a run of cells with its own buffers
+    for chunk in prange(chunks):
+        bx = np.empty(longest)
+        by = np.empty(longest)
+        bz = np.empty(longest)
+        r2 = np.empty(longest)
+        bj = np.empty(longest, dtype=np.int64)
+        for c in range(chunk * total // chunks, (chunk + 1) * total // chunks):
+            _cell_rows(c, x, xs, L, half, typeid, rc2, ncell, cell_offset, reach, order, cstart,
+                       grid, first, capacity, rows, counts, segment, bx, by, bz, r2, bj)
+
+
+@njit(cache=True)
+def _cell_rows(c, x, xs, L, half, typeid, rc2, ncell, cell_offset, reach, order, cstart, grid,
+               first, capacity, rows, counts, segment, bx, by, bz, r2, bj):
+    """The rows of the particles of flat cell ``c`` (:func:`multi_neighbor_rows`), with the
+    candidate buffers ``bx, by, bz, r2, bj``."""
+    ntypes = ncell.shape[0]
+    m = cstart[c + 1] - cstart[c]
+    if m > 0:
+        a = grid[c]
+        local = c - cell_offset[a]
+        own = np.empty(3, dtype=np.int64)
+        own[0] = local % ncell[a, 0]
+        own[1] = (local // ncell[a, 0]) % ncell[a, 1]
+        own[2] = local // (ncell[a, 0] * ncell[a, 1])
+        fill = np.zeros(m, dtype=np.int64)
         lo = np.empty(3, dtype=np.int64)
         hi = np.empty(3, dtype=np.int64)
         for b in range(ntypes):
-            segment[i, b] = k
-            if rc2[ti, b] == 0.0 or cstart[cell_offset[b + 1]] == cstart[cell_offset[b]]:
+            for t in range(m):
+                segment[order[cstart[c] + t], b] = fill[t]
+            cut2 = rc2[a, b]
+            if cut2 == 0.0 or cstart[cell_offset[b + 1]] == cstart[cell_offset[b]]:
                 continue  # no interaction with, or no particles of, type b
-            cut2 = rc2[ti, b]
+            cut = math.sqrt(cut2)
             for d in range(3):
-                m = ncell[b, d]
-                own = min(max(int(x[i, d] / L[d] * m), 0), m - 1)
-                s = reach[ti, b, d]
-                if 2 * s + 1 >= m:
-                    lo[d], hi[d] = 0, m - 1
+                mb = ncell[b, d]
+                if a == b:
+                    lo[d], hi[d] = own[d] - reach[a, b, d], own[d] + reach[a, b, d]
                 else:
-                    lo[d], hi[d] = own - s, own + s
+                    wa, wb = L[d] / ncell[a, d], L[d] / mb
+                    lo[d] = int(math.floor((own[d] * wa - cut) / wb))
+                    hi[d] = int(math.floor(((own[d] + 1) * wa + cut) / wb))
+                if hi[d] - lo[d] + 1 >= mb:
+                    lo[d], hi[d] = 0, mb - 1
+            whole = hi[0] - lo[0] + 1 >= ncell[b, 0] or hi[1] - lo[1] + 1 >= ncell[b, 1] or \
+                hi[2] - lo[2] + 1 >= ncell[b, 2]
+            k = 0
             for cz in range(lo[2], hi[2] + 1):
-                kz = cz % ncell[b, 2]
+                sz = 0.0 if whole else L[2] * math.floor(cz / ncell[b, 2])
                 for cy in range(lo[1], hi[1] + 1):
-                    ky = cy % ncell[b, 1]
-                    row = cell_offset[b] + (kz * ncell[b, 1] + ky) * ncell[b, 0]
+                    sy = 0.0 if whole else L[1] * math.floor(cy / ncell[b, 1])
+                    base_row = cell_offset[b] + ((cz % ncell[b, 2]) * ncell[b, 1]
+                                                 + cy % ncell[b, 1]) * ncell[b, 0]
                     for cx in range(lo[0], hi[0] + 1):
-                        c = row + cx % ncell[b, 0]
-                        for q in range(cstart[c], cstart[c + 1]):
-                            # branch-free: write j to the next slot, advance if it is in
-                            j = order[q]
-                            ex = nearest_image(xi - xs[q, 0], L[0], half[0])
-                            ey = nearest_image(yi - xs[q, 1], L[1], half[1])
-                            ez = nearest_image(zi - xs[q, 2], L[2], half[2])
-                            rows[base + min(k, last)] = j
-                            k += (ex * ex + ey * ey + ez * ez < cut2) & (j != i)
-        counts[i] = k
-        segment[i, ntypes] = k
+                        sx = 0.0 if whole else L[0] * math.floor(cx / ncell[b, 0])
+                        cc = base_row + cx % ncell[b, 0]
+                        for q in range(cstart[cc], cstart[cc + 1]):
+                            # the image next to this cell (the stencil does not wrap onto
+                            # itself), or the wrapped position (it does: nearest image below)
+                            bx[k] = xs[q, 0] + sx
+                            by[k] = xs[q, 1] + sy
+                            bz[k] = xs[q, 2] + sz
+                            bj[k] = order[q]
+                            k += 1
+            size = k
+            for t in range(m):
+                i = order[cstart[c] + t]
+                xi, yi, zi = x[i, 0], x[i, 1], x[i, 2]
+                if whole:
+                    for u in range(size):
+                        ex = nearest_image(xi - bx[u], L[0], half[0])
+                        ey = nearest_image(yi - by[u], L[1], half[1])
+                        ez = nearest_image(zi - bz[u], L[2], half[2])
+                        r2[u] = ex * ex + ey * ey + ez * ez
+                else:
+                    for u in range(size):  # vectorisable: contiguous, no branches
+                        ex = xi - bx[u]
+                        ey = yi - by[u]
+                        ez = zi - bz[u]
+                        r2[u] = ex * ex + ey * ey + ez * ez
+                kk = fill[t]
+                base = first[i]
+                last = capacity[i]
+                for u in range(size):  # the pairs in: most candidates are out
+                    if r2[u] < cut2:
+                        j = bj[u]
+                        if j != i:
+                            if kk < last:
+                                rows[base + kk] = j
+                            kk += 1
+                fill[t] = kk
+        for t in range(m):
+            i = order[cstart[c] + t]
+            counts[i] = fill[t]
+            segment[i, ntypes] = fill[t]
 
 
 @njit(parallel=True, cache=True)

@@ -29,7 +29,7 @@ class Multi:
     (:meth:`state_dict`), so a restart rebuilds the same list and sums in the same order.
     """
 
-    def __init__(self, buffer: float = 0.3, subdivide: int = 2):
+    def __init__(self, buffer: float = 0.3, subdivide: int = 1):
         require(buffer >= 0, "nlist.buffer", buffer, "must be >= 0")
         require(isinstance(subdivide, int) and 1 <= subdivide <= 4, "nlist.subdivide",
                 subdivide, "must be an integer in 1..4")

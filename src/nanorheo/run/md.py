@@ -45,8 +45,8 @@ from nanorheo.trigger import Periodic
 RELAX_DAMP = 0.5
 #: the LJ solvent's A_ss in pair_style colloid: A / 36 = 4 epsilon
 SOLVENT_HAMAKER = 144.0
-#: GSD diameter of a solvent atom [sigma]
-SOLVENT_DIAMETER = 1.0
+#: GSD diameter of an LJ atom [sigma]
+LJ_DIAMETER = 1.0
 #: the reach of g_ns beyond the radius [sigma]
 G_NS_REACH = 10.0
 
@@ -211,7 +211,7 @@ class MDRun:
     health: HealthMonitor
     stress: StressCorrelation | None = None
     phase_starts: list = field(default_factory=list)
-    point_diameter: float = SOLVENT_DIAMETER
+    point_diameter: float = LJ_DIAMETER
     description: str = "MD"
 
     @property
