@@ -22,12 +22,15 @@ def _mixture(seed=0):
     return box, x, typeid
 
 
-@pytest.mark.parametrize("buffer", [0.0, 0.4])
-def test_multi_list_finds_each_type_pair_within_its_cutoff(buffer):
+@pytest.mark.parametrize("buffer, newton", [(0.0, False), (0.4, False), (0.0, True),
+                                            (0.4, True)])
+def test_multi_list_finds_each_type_pair_within_its_cutoff(buffer, newton):
     """Rows hold exactly the pairs within their type pair's cutoff + buffer, grouped by the
-    neighbours' type as ``segment`` says, whatever the row capacity guessed first."""
+    neighbours' type as ``segment`` says, whatever the row capacity guessed first; with
+    ``newton`` the pairs of point particles are held once (in one of the two rows), the rest
+    in both."""
     box, x, typeid = _mixture()
-    nl = nlist.Multi(buffer=buffer)
+    nl = nlist.Multi(buffer=buffer, newton=newton)
     nl._type_capacity = np.array([3, 3, 3])  # too small: the build must grow the rows
     for pair, rc in CUTS.items():
         nl.require(rc, pair)
@@ -41,12 +44,20 @@ def test_multi_list_finds_each_type_pair_within_its_cutoff(buffer):
     r = np.sqrt((d**2).sum(-1))
     np.fill_diagonal(r, np.inf)
     within = r < cut[typeid[:, None], typeid[None, :]]
+    held = np.zeros_like(within, dtype=np.int64)
     for i in range(len(x)):
         row = nl.neigh[nl.start[i]:nl.start[i + 1]]
-        assert list(np.sort(row)) == list(np.flatnonzero(within[i]))
+        assert len(set(row)) == len(row)
+        held[i, row] += 1
         for b in range(3):
             group = row[nl.segment[i, b]:nl.segment[i, b + 1]]
             assert (typeid[group] == b).all()
+    point = np.array([sp.radius == 0.0 for sp in SPECIES])[typeid]
+    once = newton & point[:, None] & point[None, :]
+    assert nl.half.any() == newton
+    assert np.array_equal(held[~once], within[~once].astype(np.int64))  # in both rows
+    both = held + held.T
+    assert np.array_equal(both[once], within[once].astype(np.int64))    # in exactly one
 
 
 @pytest.mark.parametrize("tensor", [False, True])
@@ -128,3 +139,36 @@ def test_a_restored_multi_list_is_the_list_of_the_last_build():
     fresh.require(2.5)
     fresh.update(y, box, typeid, SPECIES)
     assert not np.array_equal(fresh.neigh, nl.neigh)  # built elsewhere: another order
+
+
+def test_newton_pairs_are_bit_identical_for_any_thread_count():
+    """The pairs kept once (slabs: even then odd in parallel, each particle's sum in list
+    order) give the same bits for 1 and 2 threads over 50 steps, and the full list's forces to
+    rounding."""
+    import numba
+
+    from nanorheo import Simulation, md
+    from nanorheo.md.build import lj_liquid
+
+    def run(threads, newton):
+        st = lj_liquid(0.8442, (8, 8, 8), 1.5, seed=3)
+        lj = force.LJ(nlist.Multi(buffer=0.3, newton=newton), default_r_cut=2.5)
+        lj.params[("lj", "lj")] = dict(epsilon=1.0, sigma=1.0)
+        integ = md.Integrator(0.005, methods=[md.methods.NVE()], forces=[lj],
+                              virial_tensor=True)
+        sim = Simulation(st, seed=1, threads=threads)
+        sim.operations.integrator = integ
+        sim.run(50, progress=False)
+        return st, integ, lj.nlist
+
+    before = numba.get_num_threads()
+    try:
+        (a, ia, nl), (b, ib, _) = run(1, True), run(2, True)
+        c, ic, full = run(2, False)
+    finally:
+        numba.set_num_threads(before)
+    assert nl.half.all() and len(nl.slab_start) - 1 >= 4
+    assert np.array_equal(a.positions, b.positions) and np.array_equal(ia.forces, ib.forces)
+    assert len(nl.neigh) * 2 == len(full.neigh)
+    np.testing.assert_allclose(ia.virial, ic.virial, rtol=1e-10)
+    np.testing.assert_allclose(a.positions, c.positions, rtol=0, atol=1e-9)

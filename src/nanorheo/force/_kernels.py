@@ -167,15 +167,16 @@ def pair_forces(x, L, typeid, radius, start, neigh, kind, params, rc2, shift, fo
 
 @njit(parallel=True, cache=True)
 def typed_pair_forces(x, L, typeid, type_radius, start, segment, neigh, kind, params, rc2, shift,
-                      forces, energy, virial, accumulate, tensor):
+                      forces, energy, virial, accumulate, tensor, half):
     """:func:`pair_forces` (plain periodic box, no windows) over a list whose rows are grouped
     by neighbour type (:class:`nanorheo.nlist.Multi`: the neighbours of type b of particle i
     from ``start[i] + segment[i, b]``), so each type pair's parameters are loaded once per
     group. Groups of a Lennard-Jones kind (LJ, or ``colloid`` between two point particles,
     epsilon = A/144) are evaluated branch-free: every listed pair is computed without a square
     root and its terms multiplied by 1 inside the cutoff, 0 outside; other forms skip pairs
-    beyond the cutoff. Equal to :func:`pair_forces` to rounding (tests check 1e-12); returns
-    the same (smallest r / (a_i + a_j), its particle)."""
+    beyond the cutoff. Groups of type pairs with ``half[a, b]`` (kept once in the list) are
+    left to :func:`half_pair_forces`. Equal to :func:`pair_forces` to rounding (tests check
+    1e-12); returns the same (smallest r / (a_i + a_j), its particle)."""
     n = x.shape[0]
     ntypes = type_radius.shape[0]
     closest = np.full(n, np.inf)
@@ -200,7 +201,7 @@ def typed_pair_forces(x, L, typeid, type_radius, start, segment, neigh, kind, pa
             lo = start[i] + segment[i, b]
             hi = start[i] + segment[i, b + 1]
             cut2 = rc2[ti, b]
-            if lo == hi or cut2 == 0.0:
+            if lo == hi or cut2 == 0.0 or half[ti, b]:
                 continue
             p = params[ti, b]
             sh = shift[ti, b]
@@ -285,3 +286,96 @@ def typed_pair_forces(x, L, typeid, type_radius, start, segment, neigh, kind, pa
         return np.inf, -1
     i = int(np.argmin(closest))
     return closest[i], (i if closest[i] < np.inf else -1)
+
+
+@njit(parallel=True, cache=True)
+def half_pair_forces(x, L, typeid, type_radius, start, segment, neigh, kind, params, rc2, shift,
+                     forces, energy, virial, tensor, half, slab_start, slab_members):
+    """Add the pairs of the type pairs kept once (``half[a, b]``, point particles) with
+    Newton's third law: each pair's force to both particles, half its energy and virial to
+    each. The x slabs of the list (``slab_start``, ``slab_members``: each slab's particles in
+    index order) touch only themselves and the next slab, so the even slabs run in parallel,
+    then the odd ones; every particle's sum runs in an order fixed by the list, the same for
+    any thread count. Lennard-Jones kinds branch-free as :func:`typed_pair_forces`, other
+    forms by :func:`pair_energy`."""
+    ntypes = type_radius.shape[0]
+    slabs = slab_start.shape[0] - 1
+    with_tensor = tensor.shape[0] > 0
+    hx, hy, hz = 0.5 * L[0], 0.5 * L[1], 0.5 * L[2]
+    for colour in range(2):
+        for k in prange(slabs // 2):
+            s = 2 * k + colour
+            for idx in range(slab_start[s], slab_start[s + 1]):
+                i = slab_members[idx]
+                ti = typeid[i]
+                ai = type_radius[ti]
+                xi, yi, zi = x[i, 0], x[i, 1], x[i, 2]
+                fx = 0.0
+                fy = 0.0
+                fz = 0.0
+                e = 0.0
+                w = 0.0
+                for b in range(ntypes):
+                    if not half[ti, b]:
+                        continue
+                    lo = start[i] + segment[i, b]
+                    hi = start[i] + segment[i, b + 1]
+                    cut2 = rc2[ti, b]
+                    p = params[ti, b]
+                    sh = shift[ti, b]
+                    ab = type_radius[b]
+                    lj = kind == KIND_LJ or (kind == KIND_COLLOID and ai == 0.0 and ab == 0.0)
+                    eps = p[0] if kind == KIND_LJ else p[0] / 144.0
+                    s2 = p[1] * p[1]
+                    for q in range(lo, hi):
+                        j = neigh[q]
+                        dx = nearest_image(xi - x[j, 0], L[0], hx)
+                        dy = nearest_image(yi - x[j, 1], L[1], hy)
+                        dz = nearest_image(zi - x[j, 2], L[2], hz)
+                        r2 = dx * dx + dy * dy + dz * dz
+                        if lj:
+                            inside = 1.0 if r2 < cut2 else 0.0
+                            ir2 = 1.0 / r2
+                            sr2 = s2 * ir2
+                            sr6 = sr2 * sr2 * sr2
+                            g = inside * 24.0 * eps * (2.0 * sr6 * sr6 - sr6) * ir2
+                            u = inside * 0.5 * (4.0 * eps * (sr6 * sr6 - sr6) - sh)
+                        else:
+                            if r2 >= cut2:
+                                continue
+                            r = math.sqrt(r2)
+                            uu, du = pair_energy(kind, r, ai, ab, p)
+                            g = -du / r
+                            u = 0.5 * (uu - sh)
+                        gx, gy, gz = g * dx, g * dy, g * dz
+                        fx += gx
+                        fy += gy
+                        fz += gz
+                        forces[j, 0] -= gx
+                        forces[j, 1] -= gy
+                        forces[j, 2] -= gz
+                        e += u
+                        energy[j] += u
+                        c = 0.5 * g
+                        w += c * dx * dz
+                        virial[j] += c * dx * dz
+                        if with_tensor:
+                            txx, tyy, tzz = c * dx * dx, c * dy * dy, c * dz * dz
+                            txy, txz, tyz = c * dx * dy, c * dx * dz, c * dy * dz
+                            tensor[i, 0] += txx
+                            tensor[i, 1] += tyy
+                            tensor[i, 2] += tzz
+                            tensor[i, 3] += txy
+                            tensor[i, 4] += txz
+                            tensor[i, 5] += tyz
+                            tensor[j, 0] += txx
+                            tensor[j, 1] += tyy
+                            tensor[j, 2] += tzz
+                            tensor[j, 3] += txy
+                            tensor[j, 4] += txz
+                            tensor[j, 5] += tyz
+                forces[i, 0] += fx
+                forces[i, 1] += fy
+                forces[i, 2] += fz
+                energy[i] += e
+                virial[i] += w

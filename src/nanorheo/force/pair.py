@@ -192,11 +192,16 @@ class Pair:
         self.nlist.update(x, box, typeid, species)
         tensor = _kernels.NO_TENSOR if tensor is None else tensor
         if hasattr(self.nlist, "segment") and windows is None and not box.sheared:
+            nl = self.nlist
             radii = np.array([s.radius for s in species])
             self.closest, self.closest_index = _kernels.typed_pair_forces(
-                x, box.lengths, typeid, radii, self.nlist.start, self.nlist.segment,
-                self.nlist.neigh, self.kind, params, rc2, shift, forces, energy, virial,
-                accumulate, tensor)
+                x, box.lengths, typeid, radii, nl.start, nl.segment, nl.neigh, self.kind,
+                params, rc2, shift, forces, energy, virial, accumulate, tensor, nl.half)
+            if nl.half.any():  # the pairs kept once, with Newton's third law
+                _kernels.half_pair_forces(
+                    x, box.lengths, typeid, radii, nl.start, nl.segment, nl.neigh, self.kind,
+                    params, rc2, shift, forces, energy, virial, tensor, nl.half,
+                    nl.slab_start, nl.slab_members)
             return self.closest
         self.closest, self.closest_index = _kernels.pair_forces(
             x, box.lengths, typeid, radius, self.nlist.start, self.nlist.neigh, self.kind,

@@ -187,7 +187,7 @@ CELL_CHUNKS = 256
 
 @njit(parallel=True, cache=True)
 def multi_neighbor_rows(x, L, typeid, rc2, ncell, cell_offset, reach, order, cstart, first,
-                        capacity, rows, counts, segment):
+                        capacity, rows, counts, segment, half, slab, slabs):
     """Neighbour rows for particles of disparate sizes, in the manner of LAMMPS ``neighbor
     multi`` (Shire, Hanley & Stratford, Comput. Part. Mech. 8, 1 (2021)): the particles of
     type A in a cell of A's grid search the particles of each type B in B's own grid, over the
@@ -200,11 +200,14 @@ def multi_neighbor_rows(x, L, typeid, rc2, ncell, cell_offset, reach, order, cst
     ``rows[first[i]:first[i] + capacity[i]]`` in a fixed order
     (types, cells, index), ``counts[i]`` = its full length (more than the capacity: the row was
     cut short), ``segment[i, b]`` = where its neighbours of type b begin (``segment[i, T]`` =
-    its length). Positions wrapped into the box; grids and order from
+    its length). A type pair with ``half[A, B]`` keeps each pair once (Newton's third law), by
+    the x slabs ``slab`` (N,) of ``slabs``: in i's row when j lies in i's slab with j > i, or
+    in the next slab (periodically); slabs at least as wide as those pairs' cutoff, so a slab's
+    pairs touch only it and the next. Positions wrapped into the box; grids and order from
     :func:`bin_collections`."""
     n = x.shape[0]
     ntypes = ncell.shape[0]
-    half = 0.5 * L
+    halfL = 0.5 * L
     xs = np.empty((n, 3))  # the positions in binned order: a cell's candidates are contiguous
     for q in prange(n):
         for d in range(3):
@@ -240,13 +243,14 @@ def multi_neighbor_rows(x, L, typeid, rc2, ncell, cell_offset, reach, order, cst
         r2 = np.empty(longest)
         bj = np.empty(longest, dtype=np.int64)
         for c in range(chunk * total // chunks, (chunk + 1) * total // chunks):
-            _cell_rows(c, x, xs, L, half, typeid, rc2, ncell, cell_offset, reach, order, cstart,
-                       grid, first, capacity, rows, counts, segment, bx, by, bz, r2, bj)
+            _cell_rows(c, x, xs, L, halfL, typeid, rc2, ncell, cell_offset, reach, order,
+                       cstart, grid, first, capacity, rows, counts, segment, half, slab, slabs,
+                       bx, by, bz, r2, bj)
 
 
 @njit(cache=True)
-def _cell_rows(c, x, xs, L, half, typeid, rc2, ncell, cell_offset, reach, order, cstart, grid,
-               first, capacity, rows, counts, segment, bx, by, bz, r2, bj):
+def _cell_rows(c, x, xs, L, halfL, typeid, rc2, ncell, cell_offset, reach, order, cstart, grid,
+               first, capacity, rows, counts, segment, half, slab, slabs, bx, by, bz, r2, bj):
     """The rows of the particles of flat cell ``c`` (:func:`multi_neighbor_rows`), with the
     candidate buffers ``bx, by, bz, r2, bj``."""
     ntypes = ncell.shape[0]
@@ -304,9 +308,9 @@ def _cell_rows(c, x, xs, L, half, typeid, rc2, ncell, cell_offset, reach, order,
                 xi, yi, zi = x[i, 0], x[i, 1], x[i, 2]
                 if whole:
                     for u in range(size):
-                        ex = nearest_image(xi - bx[u], L[0], half[0])
-                        ey = nearest_image(yi - by[u], L[1], half[1])
-                        ez = nearest_image(zi - bz[u], L[2], half[2])
+                        ex = nearest_image(xi - bx[u], L[0], halfL[0])
+                        ey = nearest_image(yi - by[u], L[1], halfL[1])
+                        ez = nearest_image(zi - bz[u], L[2], halfL[2])
                         r2[u] = ex * ex + ey * ey + ez * ez
                 else:
                     for u in range(size):  # vectorisable: contiguous, no branches
@@ -317,10 +321,14 @@ def _cell_rows(c, x, xs, L, half, typeid, rc2, ncell, cell_offset, reach, order,
                 kk = fill[t]
                 base = first[i]
                 last = capacity[i]
+                once = half[a, b]
+                si = slab[i]
+                after = si + 1 if si + 1 < slabs else 0
                 for u in range(size):  # the pairs in: most candidates are out
                     if r2[u] < cut2:
                         j = bj[u]
-                        if j != i:
+                        if j != i and (not once or (slab[j] == si and j > i)
+                                       or slab[j] == after):
                             if kk < last:
                                 rows[base + kk] = j
                             kk += 1

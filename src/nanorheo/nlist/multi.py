@@ -29,11 +29,16 @@ class Multi:
     (:meth:`state_dict`), so a restart rebuilds the same list and sums in the same order.
     """
 
-    def __init__(self, buffer: float = 0.3, subdivide: int = 1):
+    def __init__(self, buffer: float = 0.3, subdivide: int = 1, newton: bool = True):
         require(buffer >= 0, "nlist.buffer", buffer, "must be >= 0")
         require(isinstance(subdivide, int) and 1 <= subdivide <= 4, "nlist.subdivide",
                 subdivide, "must be an integer in 1..4")
-        self.buffer, self.subdivide = float(buffer), subdivide
+        self.buffer, self.subdivide, self.newton = float(buffer), subdivide, bool(newton)
+        #: (T, T): the type pairs kept once (point particles, ``newton``); (slabs + 1,) starts
+        #: of ``slab_members`` (each slab's particles in index order); set by a build
+        self.half = np.zeros((0, 0), dtype=np.bool_)
+        self.slab_start = np.zeros(1, dtype=np.int64)
+        self.slab_members = np.zeros(0, dtype=np.int64)
         self._type_capacity = None
         self._restore = None
         self.cutoffs: dict[tuple[str, str], float] = {}
@@ -79,7 +84,14 @@ class Multi:
             for b in range(t):
                 reach[a, b] = np.ceil(cut[a, b] / width[b] - 1e-12).astype(np.int64)
         offset = np.concatenate([[0], np.cumsum(ncell.prod(axis=1))]).astype(np.int64)
-        self._tables_value = (cut * cut, ncell, offset, reach)
+        point = np.array([sp.radius == 0.0 for sp in species])
+        half = self.newton & point[:, None] & point[None, :] & (cut > 0)
+        slabs = 0
+        if half.any():  # slabs along x at least as wide as the halved pairs' list cutoff
+            slabs = 2 * int(box.Lx / (2.0 * float(cut[half].max())))
+            if slabs < 4:
+                half[...], slabs = False, 0
+        self._tables_value = (cut * cut, ncell, offset, reach, half, slabs)
         self._tables_key = key
         return self._tables_value
 
@@ -118,8 +130,11 @@ class Multi:
         return True
 
     def _build(self, x, box, typeid, tables) -> None:
-        rc2, ncell, offset, reach = tables
+        rc2, ncell, offset, reach, half, slabs = tables
         typeid = np.ascontiguousarray(typeid, dtype=np.int32)
+        slab = np.zeros(len(x), dtype=np.int64)
+        if slabs:
+            slab = np.minimum((x[:, 0] * (slabs / box.Lx)).astype(np.int64), slabs - 1)
         order, cstart = _kernels.bin_collections(x, box.lengths, typeid.astype(np.int64), ncell,
                                                  offset)
         cap_type = self._capacity(typeid, np.sqrt(rc2), box.volume)
@@ -131,7 +146,8 @@ class Multi:
             counts = np.empty(len(x), dtype=np.int64)
             segment = np.empty((len(x), len(ncell) + 1), dtype=np.int64)
             _kernels.multi_neighbor_rows(x, box.lengths, typeid, rc2, ncell, offset, reach,
-                                         order, cstart, first, capacity, rows, counts, segment)
+                                         order, cstart, first, capacity, rows, counts, segment,
+                                         half, slab, max(slabs, 1))
             over = counts > capacity
             if not over.any():
                 break
@@ -143,6 +159,10 @@ class Multi:
         neigh = np.empty(start[-1], dtype=np.int64)
         _kernels.compact_rows(rows, first, counts, start, neigh)
         self.start, self.neigh, self.segment = start, neigh, segment
+        self.half = half
+        members = np.argsort(slab, kind="stable")
+        self.slab_start = np.searchsorted(slab[members], np.arange(slabs + 1)).astype(np.int64)
+        self.slab_members = members.astype(np.int64)
         self._x0 = x.copy()
         self._box0 = box.lengths.copy()
         self.builds += 1
