@@ -47,7 +47,9 @@ class Integrator(IntegratorBase):
         self.constraints = list(constraints)
         self.stop_overlap = stop_overlap
         self.virial_tensor = bool(virial_tensor)
-        self.virial = np.zeros(6)
+        self._virial_sum = np.zeros(6)
+        self._virial_fresh = False  # computed with the last forces
+        self._every_step = False    # a method reads the virial in every step (NPT)
         #: z windows (W, 3) of (lo, hi, weight) for the pair stress, or None for the whole box
         self.stress_windows: np.ndarray | None = None
         self.closest = np.inf
@@ -55,7 +57,18 @@ class Integrator(IntegratorBase):
         self.virial_xz = 0.0
         self._state = None
         self._seed = 0
+        self._timestep = 0
         self._pending: dict[int, dict] = {}
+
+    @property
+    def virial(self) -> np.ndarray:
+        """sum over pairs of r_ij,a F_ij,b (6,) [energy] at the current positions: computed
+        with the forces when a method needs it every step (NPT), else on first request after a
+        step (the forces recomputed at the same positions, the same list: the same bits), so
+        steps nobody samples skip the tensor."""
+        if self._tensor is not None and not self._virial_fresh and self._state is not None:
+            self.compute_forces(self._state, self._timestep, tensor=True)
+        return self._virial_sum
 
     @property
     def nlist(self):
@@ -86,12 +99,14 @@ class Integrator(IntegratorBase):
 
     def select(self, state) -> None:
         """Let the methods select their particles (and their masses) afresh."""
+        self._every_step = False
         for m in self.methods:
             m.attach(state, self._seed)
             if getattr(m, "needs_virial", False):
                 require(self.virial_tensor, f"md.methods.{m.label}", "virial_tensor=False",
                         "needs md.Integrator(virial_tensor=True) for the pressure")
                 m.integrator = self
+                self._every_step = True
 
     def discard_method_states(self) -> None:
         """Forget the method states a checkpoint brought (they belong to other methods)."""
@@ -156,9 +171,14 @@ class Integrator(IntegratorBase):
             raise SimulationError(f"step {timestep}: non-finite box edges "
                                   f"{state.box.lengths.tolist()}: the state is lost")
 
-    def compute_forces(self, state, timestep: int = 0) -> None:
-        """Sum every force at the current positions, at the box's current offset; a NaN or inf
+    def compute_forces(self, state, timestep: int = 0, tensor: bool | None = None) -> None:
+        """Sum every force at the current positions, at the box's current offset, with the
+        virial tensor when ``tensor`` (None: when a method needs it every step); a NaN or inf
         in the state (seen in the box or the energy, O(1)) stops the run naming the particle."""
+        self._timestep = timestep
+        if tensor is None:
+            tensor = self._every_step
+        with_tensor = self._tensor if tensor else None
         if not self.force_list:
             return
         if not np.isfinite(state.box.volume):
@@ -170,7 +190,7 @@ class Integrator(IntegratorBase):
             closest = min(closest, f.compute(x, typeid, radius, state.species, state.box,
                                              self.forces, self._energy, self._virial,
                                              self.stress_windows, accumulate=k > 0,
-                                             tensor=self._tensor))
+                                             tensor=with_tensor))
             if f.hard_core and self.stop_overlap is not None and f.closest <= 1.0:
                 i, j, r = f.closest_pair(x, radius, state.box)
                 raise SimulationError(
@@ -182,8 +202,9 @@ class Integrator(IntegratorBase):
         if not np.isfinite(self.potential_energy):
             self._stop_if_not_finite(state, timestep)
         self.virial_xz = float(self._virial.sum())
-        if self._tensor is not None:
-            self.virial = self._tensor.sum(axis=0)
+        if with_tensor is not None:
+            self._virial_sum = with_tensor.sum(axis=0)
+        self._virial_fresh = with_tensor is not None
         if self.stop_overlap is not None and closest < self.stop_overlap:
             raise SimulationError(f"step {timestep}: particles overlap (centre distance "
                                   f"{closest:.3g} of the contact distance)")

@@ -72,7 +72,8 @@ class Multi:
         half = 0.5 * float(box.lengths.min())
         worst = float(cut.max())
         require(worst <= half, "nlist cutoff + buffer", round(worst, 6),
-                f"must be <= half the shortest box edge ({half:.6g})")
+                f"must be <= half the shortest box edge ({half:.6g}; a box that NPT shrinks "
+                "must start larger)")
         own = np.array([cut[a, a] if cut[a, a] > 0 else
                         (cut[a][cut[a] > 0].min() if (cut[a] > 0).any() else half)
                         for a in range(t)])
