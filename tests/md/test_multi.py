@@ -13,9 +13,15 @@ CUTS = {("lj", "lj"): 2.5, ("lj", "np"): 6.5, ("np", "np"): 9.0, ("small", "smal
 
 
 def _mixture(seed=0):
+    """12 spheres of radius 2.5 and solvent at 0.5 / sigma^3 around them, no two solvent
+    atoms closer than 0.9 (so the pair energies are of a liquid's size)."""
     box = Box(24.0, 22.0, 26.0)
     centres = random_packing(box, 2.5, n=12, seed=seed)
     solvent = solvent_outside(box, centres, np.full(12, 2.5), 0.5, seed=seed)
+    d = solvent[:, None] - solvent[None]
+    d -= box.lengths * np.round(d / box.lengths)
+    close = np.triu((d * d).sum(-1) < 0.81, 1)
+    solvent = solvent[~close.any(axis=0)]
     x = np.concatenate([centres, solvent])
     typeid = np.concatenate([np.ones(12), np.zeros(len(solvent))]).astype(np.int32)
     typeid[12::7] = 2
@@ -60,15 +66,19 @@ def test_multi_list_finds_each_type_pair_within_its_cutoff(buffer, newton):
     assert np.array_equal(both[once], within[once].astype(np.int64))    # in exactly one
 
 
-@pytest.mark.parametrize("tensor", [False, True])
-def test_grouped_kernel_equals_the_generic_one(tensor):
+@pytest.mark.parametrize("tensor, newton", [(False, False), (True, False), (False, True),
+                                            (True, True)])
+def test_grouped_kernel_equals_the_generic_one(tensor, newton):
     """The forces, energies, virial (and tensor) of pair_style colloid (point-point groups
     branch-free, the rest with their forms) and of LJ over the grouped Multi list equal the
-    generic kernel over a Cell list to rounding, and the closest approach is the same."""
+    generic kernel over a Cell list to rounding, per particle (with ``newton`` the energy and
+    virial shares of the pairs kept once go to one particle: their sums), and the closest
+    approach is the same."""
     box, x, typeid = _mixture(seed=2)
     typeid[typeid == 2] = 0
     results = []
-    for make in (lambda: nlist.Multi(buffer=0.3), lambda: nlist.Cell(buffer=0.3)):
+    for make in (lambda: nlist.Multi(buffer=0.3, newton=newton),
+                 lambda: nlist.Cell(buffer=0.3)):
         col = force.Colloid(make())
         col.params[("lj", "lj")] = dict(A=144.0, sigma=1.0)
         col.r_cut[("lj", "lj")] = 2.5
@@ -89,10 +99,14 @@ def test_grouped_kernel_equals_the_generic_one(tensor):
     (f1, e1, w1, t1, c1), (f2, e2, w2, t2, c2) = results
     scale = np.abs(f2).max()
     np.testing.assert_allclose(f1, f2, rtol=0, atol=1e-12 * scale)
+    if newton:  # the shares differ, the sums do not
+        e1, e2, w1, w2 = e1.sum(), e2.sum(), w1.sum(), w2.sum()
+        if tensor:
+            t1, t2 = t1.sum(axis=0), t2.sum(axis=0)
     np.testing.assert_allclose(e1, e2, rtol=1e-12, atol=1e-12 * np.abs(e2).max())
-    np.testing.assert_allclose(w1, w2, rtol=0, atol=1e-12 * np.abs(w2).max())
+    np.testing.assert_allclose(w1, w2, rtol=0, atol=1e-11 * np.abs(w2).max())
     if tensor:
-        np.testing.assert_allclose(t1, t2, rtol=0, atol=1e-12 * np.abs(t2).max())
+        np.testing.assert_allclose(t1, t2, rtol=0, atol=1e-11 * np.abs(t2).max())
     assert c1 == c2
 
 

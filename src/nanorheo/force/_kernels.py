@@ -292,12 +292,13 @@ def typed_pair_forces(x, L, typeid, type_radius, start, segment, neigh, kind, pa
 def half_pair_forces(x, L, typeid, type_radius, start, segment, neigh, kind, params, rc2, shift,
                      forces, energy, virial, tensor, half, slab_start, slab_members):
     """Add the pairs of the type pairs kept once (``half[a, b]``, point particles) with
-    Newton's third law: each pair's force to both particles, half its energy and virial to
-    each. The x slabs of the list (``slab_start``, ``slab_members``: each slab's particles in
-    index order) touch only themselves and the next slab, so the even slabs run in parallel,
-    then the odd ones; every particle's sum runs in an order fixed by the list, the same for
-    any thread count. Lennard-Jones kinds branch-free as :func:`typed_pair_forces`, other
-    forms by :func:`pair_energy`."""
+    Newton's third law: each pair's force to both particles, its energy and virial (and
+    tensor) to the row's particle i (their sums are what is read). The slabs of the list
+    (``slab_start``, ``slab_members``: each slab's particles in index order) touch only
+    themselves and the next slab, so the even slabs run in parallel, then the odd ones; every
+    particle's sum runs in an order fixed by the list, the same for any thread count.
+    Lennard-Jones kinds branch-free as :func:`typed_pair_forces`, other forms by
+    :func:`pair_energy`."""
     ntypes = type_radius.shape[0]
     slabs = slab_start.shape[0] - 1
     with_tensor = tensor.shape[0] > 0
@@ -315,6 +316,12 @@ def half_pair_forces(x, L, typeid, type_radius, start, segment, neigh, kind, par
                 fz = 0.0
                 e = 0.0
                 w = 0.0
+                txx = 0.0
+                tyy = 0.0
+                tzz = 0.0
+                txy = 0.0
+                txz = 0.0
+                tyz = 0.0
                 for b in range(ntypes):
                     if not half[ti, b]:
                         continue
@@ -339,14 +346,14 @@ def half_pair_forces(x, L, typeid, type_radius, start, segment, neigh, kind, par
                             sr2 = s2 * ir2
                             sr6 = sr2 * sr2 * sr2
                             g = inside * 24.0 * eps * (2.0 * sr6 * sr6 - sr6) * ir2
-                            u = inside * 0.5 * (4.0 * eps * (sr6 * sr6 - sr6) - sh)
+                            u = inside * (4.0 * eps * (sr6 * sr6 - sr6) - sh)
                         else:
                             if r2 >= cut2:
                                 continue
                             r = math.sqrt(r2)
                             uu, du = pair_energy(kind, r, ai, ab, p)
                             g = -du / r
-                            u = 0.5 * (uu - sh)
+                            u = uu - sh
                         gx, gy, gz = g * dx, g * dy, g * dz
                         fx += gx
                         fy += gy
@@ -355,27 +362,23 @@ def half_pair_forces(x, L, typeid, type_radius, start, segment, neigh, kind, par
                         forces[j, 1] -= gy
                         forces[j, 2] -= gz
                         e += u
-                        energy[j] += u
-                        c = 0.5 * g
-                        w += c * dx * dz
-                        virial[j] += c * dx * dz
+                        w += gx * dz
                         if with_tensor:
-                            txx, tyy, tzz = c * dx * dx, c * dy * dy, c * dz * dz
-                            txy, txz, tyz = c * dx * dy, c * dx * dz, c * dy * dz
-                            tensor[i, 0] += txx
-                            tensor[i, 1] += tyy
-                            tensor[i, 2] += tzz
-                            tensor[i, 3] += txy
-                            tensor[i, 4] += txz
-                            tensor[i, 5] += tyz
-                            tensor[j, 0] += txx
-                            tensor[j, 1] += tyy
-                            tensor[j, 2] += tzz
-                            tensor[j, 3] += txy
-                            tensor[j, 4] += txz
-                            tensor[j, 5] += tyz
+                            txx += gx * dx
+                            tyy += gy * dy
+                            tzz += gz * dz
+                            txy += gx * dy
+                            txz += gx * dz
+                            tyz += gy * dz
                 forces[i, 0] += fx
                 forces[i, 1] += fy
                 forces[i, 2] += fz
                 energy[i] += e
                 virial[i] += w
+                if with_tensor:
+                    tensor[i, 0] += txx
+                    tensor[i, 1] += tyy
+                    tensor[i, 2] += tzz
+                    tensor[i, 3] += txy
+                    tensor[i, 4] += txz
+                    tensor[i, 5] += tyz

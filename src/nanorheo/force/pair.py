@@ -187,7 +187,10 @@ class Pair:
         in ``box`` (its Lees–Edwards offset included); ``windows`` (W, 3) of (lo, hi, weight)
         along z: the pair flux through those windows instead of the virial
         (:func:`nanorheo.force._kernels.window_length`); ``tensor`` (N, 6): the per-particle
-        virial tensor xx, yy, zz, xy, xz, yz as well. Returns min r / (a_i + a_j)."""
+        virial tensor xx, yy, zz, xy, xz, yz as well. The per-particle energies and virials
+        are shares whose sums are the system's (half of each pair to each particle; a pair the
+        list keeps once with Newton's third law goes whole to its row's particle). Returns
+        min r / (a_i + a_j)."""
         params, rc2, shift = self.tables(species)
         self.nlist.update(x, box, typeid, species)
         tensor = _kernels.NO_TENSOR if tensor is None else tensor

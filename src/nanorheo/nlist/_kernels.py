@@ -187,7 +187,7 @@ CELL_CHUNKS = 256
 
 @njit(parallel=True, cache=True)
 def multi_neighbor_rows(x, L, typeid, rc2, ncell, cell_offset, reach, order, cstart, first,
-                        capacity, rows, counts, segment, half, slab, slabs):
+                        capacity, rows, counts, segment, half_type):
     """Neighbour rows for particles of disparate sizes, in the manner of LAMMPS ``neighbor
     multi`` (Shire, Hanley & Stratford, Comput. Part. Mech. 8, 1 (2021)): the particles of
     type A in a cell of A's grid search the particles of each type B in B's own grid, over the
@@ -200,11 +200,11 @@ def multi_neighbor_rows(x, L, typeid, rc2, ncell, cell_offset, reach, order, cst
     ``rows[first[i]:first[i] + capacity[i]]`` in a fixed order
     (types, cells, index), ``counts[i]`` = its full length (more than the capacity: the row was
     cut short), ``segment[i, b]`` = where its neighbours of type b begin (``segment[i, T]`` =
-    its length). A type pair with ``half[A, B]`` keeps each pair once (Newton's third law), by
-    the x slabs ``slab`` (N,) of ``slabs``: in i's row when j lies in i's slab with j > i, or
-    in the next slab (periodically); slabs at least as wide as those pairs' cutoff, so a slab's
-    pairs touch only it and the next. Positions wrapped into the box; grids and order from
-    :func:`bin_collections`."""
+    its length). The pairs of type ``half_type`` with itself (-1: none) are kept once
+    (Newton's third law, LAMMPS' half/bin/newton): i's row holds the j of its own cell with
+    j > i and those of the forward half of the stencil (a later z layer, or the same layer and
+    a later y row, or the same row and a later x cell), so j's z layer is i's or the next.
+    Positions wrapped into the box; grids and order from :func:`bin_collections`."""
     n = x.shape[0]
     ntypes = ncell.shape[0]
     halfL = 0.5 * L
@@ -244,13 +244,13 @@ def multi_neighbor_rows(x, L, typeid, rc2, ncell, cell_offset, reach, order, cst
         bj = np.empty(longest, dtype=np.int64)
         for c in range(chunk * total // chunks, (chunk + 1) * total // chunks):
             _cell_rows(c, x, xs, L, halfL, typeid, rc2, ncell, cell_offset, reach, order,
-                       cstart, grid, first, capacity, rows, counts, segment, half, slab, slabs,
+                       cstart, grid, first, capacity, rows, counts, segment, half_type,
                        bx, by, bz, r2, bj)
 
 
 @njit(cache=True)
 def _cell_rows(c, x, xs, L, halfL, typeid, rc2, ncell, cell_offset, reach, order, cstart, grid,
-               first, capacity, rows, counts, segment, half, slab, slabs, bx, by, bz, r2, bj):
+               first, capacity, rows, counts, segment, half_type, bx, by, bz, r2, bj):
     """The rows of the particles of flat cell ``c`` (:func:`multi_neighbor_rows`), with the
     candidate buffers ``bx, by, bz, r2, bj``."""
     ntypes = ncell.shape[0]
@@ -284,7 +284,17 @@ def _cell_rows(c, x, xs, L, halfL, typeid, rc2, ncell, cell_offset, reach, order
                     lo[d], hi[d] = 0, mb - 1
             whole = hi[0] - lo[0] + 1 >= ncell[b, 0] or hi[1] - lo[1] + 1 >= ncell[b, 1] or \
                 hi[2] - lo[2] + 1 >= ncell[b, 2]
+            once = a == half_type and b == a and not whole
             k = 0
+            own_cell = c
+            if once:  # the own cell first (pairs j > i), then the forward half of the stencil
+                for q in range(cstart[c], cstart[c + 1]):
+                    bx[k] = xs[q, 0]
+                    by[k] = xs[q, 1]
+                    bz[k] = xs[q, 2]
+                    bj[k] = order[q]
+                    k += 1
+            in_own = k
             for cz in range(lo[2], hi[2] + 1):
                 sz = 0.0 if whole else L[2] * math.floor(cz / ncell[b, 2])
                 for cy in range(lo[1], hi[1] + 1):
@@ -292,6 +302,9 @@ def _cell_rows(c, x, xs, L, halfL, typeid, rc2, ncell, cell_offset, reach, order
                     base_row = cell_offset[b] + ((cz % ncell[b, 2]) * ncell[b, 1]
                                                  + cy % ncell[b, 1]) * ncell[b, 0]
                     for cx in range(lo[0], hi[0] + 1):
+                        if once and (cz < own[2] or (cz == own[2] and (
+                                cy < own[1] or (cy == own[1] and cx <= own[0])))):
+                            continue  # the backward half and the own cell (done above)
                         sx = 0.0 if whole else L[0] * math.floor(cx / ncell[b, 0])
                         cc = base_row + cx % ncell[b, 0]
                         for q in range(cstart[cc], cstart[cc + 1]):
@@ -321,14 +334,10 @@ def _cell_rows(c, x, xs, L, halfL, typeid, rc2, ncell, cell_offset, reach, order
                 kk = fill[t]
                 base = first[i]
                 last = capacity[i]
-                once = half[a, b]
-                si = slab[i]
-                after = si + 1 if si + 1 < slabs else 0
                 for u in range(size):  # the pairs in: most candidates are out
                     if r2[u] < cut2:
                         j = bj[u]
-                        if j != i and (not once or (slab[j] == si and j > i)
-                                       or slab[j] == after):
+                        if j != i and (u >= in_own or j > i):
                             if kk < last:
                                 rows[base + kk] = j
                             kk += 1

@@ -85,14 +85,16 @@ class Multi:
             for b in range(t):
                 reach[a, b] = np.ceil(cut[a, b] / width[b] - 1e-12).astype(np.int64)
         offset = np.concatenate([[0], np.cumsum(ncell.prod(axis=1))]).astype(np.int64)
-        point = np.array([sp.radius == 0.0 for sp in species])
-        half = self.newton & point[:, None] & point[None, :] & (cut > 0)
-        slabs = 0
-        if half.any():  # slabs along x at least as wide as the halved pairs' list cutoff
-            slabs = 2 * int(box.Lx / (2.0 * float(cut[half].max())))
-            if slabs < 4:
-                half[...], slabs = False, 0
-        self._tables_value = (cut * cut, ncell, offset, reach, half, slabs)
+        # Newton's third law for the first point type with itself (the solvent), when its
+        # grid has >= 4 z layers and a stencil that does not wrap onto itself
+        half_type, slabs = -1, 0
+        if self.newton:
+            for a in range(t):
+                if species[a].radius == 0.0 and cut[a, a] > 0:
+                    if ncell[a, 2] >= 4 and bool((2 * reach[a, a] + 1 < ncell[a]).all()):
+                        half_type, slabs = a, 2 * (int(ncell[a, 2]) // 2)
+                    break
+        self._tables_value = (cut * cut, ncell, offset, reach, half_type, slabs)
         self._tables_key = key
         return self._tables_value
 
@@ -131,11 +133,8 @@ class Multi:
         return True
 
     def _build(self, x, box, typeid, tables) -> None:
-        rc2, ncell, offset, reach, half, slabs = tables
+        rc2, ncell, offset, reach, half_type, slabs = tables
         typeid = np.ascontiguousarray(typeid, dtype=np.int32)
-        slab = np.zeros(len(x), dtype=np.int64)
-        if slabs:
-            slab = np.minimum((x[:, 0] * (slabs / box.Lx)).astype(np.int64), slabs - 1)
         order, cstart = _kernels.bin_collections(x, box.lengths, typeid.astype(np.int64), ncell,
                                                  offset)
         cap_type = self._capacity(typeid, np.sqrt(rc2), box.volume)
@@ -148,7 +147,7 @@ class Multi:
             segment = np.empty((len(x), len(ncell) + 1), dtype=np.int64)
             _kernels.multi_neighbor_rows(x, box.lengths, typeid, rc2, ncell, offset, reach,
                                          order, cstart, first, capacity, rows, counts, segment,
-                                         half, slab, max(slabs, 1))
+                                         half_type)
             over = counts > capacity
             if not over.any():
                 break
@@ -160,10 +159,20 @@ class Multi:
         neigh = np.empty(start[-1], dtype=np.int64)
         _kernels.compact_rows(rows, first, counts, start, neigh)
         self.start, self.neigh, self.segment = start, neigh, segment
-        self.half = half
-        members = np.argsort(slab, kind="stable")
-        self.slab_start = np.searchsorted(slab[members], np.arange(slabs + 1)).astype(np.int64)
-        self.slab_members = members.astype(np.int64)
+        t = len(ncell)
+        self.half = np.zeros((t, t), dtype=np.bool_)
+        self.slab_start = np.zeros(1, dtype=np.int64)
+        self.slab_members = np.zeros(0, dtype=np.int64)
+        if half_type >= 0:  # slabs of whole z layers of that type's grid: an even count
+            self.half[half_type, half_type] = True
+            mine = np.flatnonzero(typeid == half_type)
+            nz = ncell[half_type, 2]  # the binning's own expression: the same layers
+            layer = np.clip((x[mine, 2] / box.Lz * nz).astype(np.int64), 0, nz - 1)
+            slab = layer * slabs // nz
+            members = np.argsort(slab, kind="stable")
+            self.slab_start = np.searchsorted(slab[members],
+                                              np.arange(slabs + 1)).astype(np.int64)
+            self.slab_members = mine[members].astype(np.int64)
         self._x0 = x.copy()
         self._box0 = box.lengths.copy()
         self.builds += 1
