@@ -286,7 +286,6 @@ def _cell_rows(c, x, xs, L, halfL, typeid, rc2, ncell, cell_offset, reach, order
                 hi[2] - lo[2] + 1 >= ncell[b, 2]
             once = a == half_type and b == a and not whole
             k = 0
-            own_cell = c
             if once:  # the own cell first (pairs j > i), then the forward half of the stencil
                 for q in range(cstart[c], cstart[c + 1]):
                     bx[k] = xs[q, 0]
