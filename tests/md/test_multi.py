@@ -52,7 +52,7 @@ def test_multi_list_finds_each_type_pair_within_its_cutoff(buffer, newton):
     within = r < cut[typeid[:, None], typeid[None, :]]
     held = np.zeros_like(within, dtype=np.int64)
     for i in range(len(x)):
-        row = nl.neigh[nl.start[i]:nl.start[i + 1]]
+        row = nl.row(i)
         assert len(set(row)) == len(row)
         held[i, row] += 1
         for b in range(3):
@@ -148,11 +148,11 @@ def test_a_restored_multi_list_is_the_list_of_the_last_build():
     again.require(2.5)
     again.load_state_dict(nl.state_dict())
     assert not again.update(y, box, typeid, SPECIES)
-    assert np.array_equal(again.neigh, nl.neigh) and np.array_equal(again.start, nl.start)
+    assert all(np.array_equal(again.row(i), nl.row(i)) for i in range(len(y)))
     fresh = nlist.Multi(buffer=0.4)
     fresh.require(2.5)
     fresh.update(y, box, typeid, SPECIES)
-    assert not np.array_equal(fresh.neigh, nl.neigh)  # built elsewhere: another order
+    assert not all(np.array_equal(fresh.row(i), nl.row(i)) for i in range(len(y)))  # elsewhere
 
 
 def test_newton_pairs_are_bit_identical_for_any_thread_count():
@@ -183,6 +183,6 @@ def test_newton_pairs_are_bit_identical_for_any_thread_count():
         numba.set_num_threads(before)
     assert nl.half.all() and len(nl.slab_start) - 1 >= 4
     assert np.array_equal(a.positions, b.positions) and np.array_equal(ia.forces, ib.forces)
-    assert len(nl.neigh) * 2 == len(full.neigh)
+    assert nl.pairs * 2 == full.pairs
     np.testing.assert_allclose(ia.virial, ic.virial, rtol=1e-10)
     np.testing.assert_allclose(a.positions, c.positions, rtol=0, atol=1e-9)

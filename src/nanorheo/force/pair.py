@@ -172,7 +172,7 @@ class Pair:
         i = self.closest_index
         if i < 0:
             return -1, -1, np.inf
-        js = self.nlist.neigh[self.nlist.start[i]:self.nlist.start[i + 1]]
+        js = self.nlist.row(i)
         d = box.nearest_image(x[i] - x[js])
         r = np.sqrt((d * d).sum(axis=1))
         k = int(np.argmin(r / (radius[i] + radius[js])))

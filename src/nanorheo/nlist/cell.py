@@ -65,3 +65,7 @@ class Cell:
         self._delta0 = float(delta)
         self.builds += 1
         return True
+
+    def row(self, i: int) -> np.ndarray:
+        """The neighbours of particle ``i``."""
+        return self.neigh[self.start[i]:self.start[i + 1]]

@@ -22,8 +22,9 @@ class Multi:
     Forces register the cutoff of each type pair with :meth:`require`; a type's cells are
     1/``subdivide`` of the list cutoff of its own pair (or of its smallest pair if it has
     none): finer cells visit fewer candidates (a sphere's 4/3 pi r^3 against (2 + 2/s)^3 r^3).
-    ``start``, ``neigh``: the neighbours of i are ``neigh[start[i]:start[i+1]]``, grouped by
-    type (those of type b from ``start[i] + segment[i, b]``), then by cell and index: a fixed
+    ``start``, ``neigh``, ``segment``: the neighbours of i are ``neigh[start[i]:][:segment[i,
+    -1]]`` (:meth:`row`; rows keep their spare capacity), grouped by type (those of type b
+    from ``start[i] + segment[i, b]``), then by cell and index: a fixed
     order, the same for any thread count, and the per-type groups let the force kernels hoist
     each type pair's parameters. A checkpoint keeps the positions of the last build
     (:meth:`state_dict`), so a restart rebuilds the same list and sums in the same order.
@@ -98,11 +99,15 @@ class Multi:
         self._tables_key = key
         return self._tables_value
 
-    def _capacity(self, typeid: np.ndarray, cut: np.ndarray, volume: float) -> np.ndarray:
-        """Row capacity per type: 1.3 x the neighbours expected in a uniform system + 16, or
-        what a previous build needed."""
+    def _capacity(self, typeid: np.ndarray, cut: np.ndarray, volume: float,
+                  half_type: int = -1) -> np.ndarray:
+        """Row capacity per type: 1.3 x the neighbours expected in a uniform system (half of
+        the pairs kept once) + 16, or what a previous build needed."""
         number = np.bincount(typeid, minlength=len(cut)) / volume
-        expected = (4.0 / 3.0 * np.pi * cut**3 * number[None, :]).sum(axis=1)
+        sphere = 4.0 / 3.0 * np.pi * cut**3 * number[None, :]
+        if half_type >= 0:
+            sphere[half_type, half_type] *= 0.5
+        expected = sphere.sum(axis=1)
         guess = np.ceil(1.3 * expected + 16).astype(np.int64)
         if self._type_capacity is None or len(self._type_capacity) != len(guess):
             self._type_capacity = guess
@@ -137,12 +142,12 @@ class Multi:
         typeid = np.ascontiguousarray(typeid, dtype=np.int32)
         order, cstart = _kernels.bin_collections(x, box.lengths, typeid.astype(np.int64), ncell,
                                                  offset)
-        cap_type = self._capacity(typeid, np.sqrt(rc2), box.volume)
+        cap_type = self._capacity(typeid, np.sqrt(rc2), box.volume, half_type)
         while True:
             capacity = cap_type[typeid]
             first = np.zeros(len(x) + 1, dtype=np.int64)
-            np.cumsum(capacity + 1, out=first[1:])  # + 1: the scratch slot of each row
-            rows = np.empty(first[-1], dtype=np.int64)
+            np.cumsum(capacity, out=first[1:])
+            rows = np.empty(first[-1], dtype=np.int32)
             counts = np.empty(len(x), dtype=np.int64)
             segment = np.empty((len(x), len(ncell) + 1), dtype=np.int64)
             _kernels.multi_neighbor_rows(x, box.lengths, typeid, rc2, ncell, offset, reach,
@@ -154,11 +159,8 @@ class Multi:
             for t in np.unique(typeid[over]):
                 cap_type[t] = int(1.25 * counts[typeid == t].max()) + 16
         self._type_capacity = cap_type
-        start = np.zeros(len(x) + 1, dtype=np.int64)
-        np.cumsum(counts, out=start[1:])
-        neigh = np.empty(start[-1], dtype=np.int64)
-        _kernels.compact_rows(rows, first, counts, start, neigh)
-        self.start, self.neigh, self.segment = start, neigh, segment
+        # the rows stay where the search wrote them: row i is neigh[start[i]:][:segment[i, -1]]
+        self.start, self.neigh, self.segment = first, rows, segment
         t = len(ncell)
         self.half = np.zeros((t, t), dtype=np.bool_)
         self.slab_start = np.zeros(1, dtype=np.int64)
@@ -176,6 +178,15 @@ class Multi:
         self._x0 = x.copy()
         self._box0 = box.lengths.copy()
         self.builds += 1
+
+    def row(self, i: int) -> np.ndarray:
+        """The neighbours of particle ``i`` (in list order)."""
+        return self.neigh[self.start[i]:self.start[i] + self.segment[i, -1]]
+
+    @property
+    def pairs(self) -> int:
+        """Listed pairs (a pair kept once counts once)."""
+        return int(self.segment[:, -1].sum())
 
     def state_dict(self) -> dict:
         """The positions and box edges of the last build (a checkpoint keeps them)."""
