@@ -195,3 +195,60 @@ def benchmark(problem: str, setting: Setting, steps: int, repeats: int = 3,
             commands = np_run_commands(str(np_data_file()), steps, repeats=repeats)
         out = timed_rates(run_commands(commands, setting, tmp))
     return {**out, "setting": setting.label}
+
+
+#: the lines :func:`green_kubo_commands` prints per block: the trapezoid integrals of the three
+#: off-diagonal stress autocorrelations [(energy/length^3)^2 time], the block's mean temperature
+#: and the volume
+_GK_BLOCK = re.compile(r"GK_BLOCK ([-0-9.eE+]+) ([-0-9.eE+]+) ([-0-9.eE+]+) ([0-9.eE+-]+) "
+                       r"([0-9.eE+-]+)")
+
+
+def green_kubo_commands(density: float, kT: float, r_cut: float, cells: int = 6,
+                        seed: int = 4928, equilibrate: int = 10_000, blocks: int = 10,
+                        block_steps: int = 50_000, every: int = 5, t_max: float = 2.0,
+                        dt: float = 0.005) -> list[str]:
+    """The Green–Kubo viscosity of an LJ liquid in LAMMPS (after its examples/VISCOSITY/in.gk):
+    fcc at ``density`` (4 cells^3 atoms), lj/cut ``r_cut`` shifted, Nosé–Hoover at ``kT``
+    (tau 0.5) for ``equilibrate`` steps, then NVE; per block a fresh ``fix ave/correlate`` of
+    pxy, pxz, pyz every ``every`` steps to lags ``t_max``, its trapezoid integrals printed with
+    the block's temperature and the volume (``GK_BLOCK`` lines)."""
+    lags = int(round(t_max / (every * dt))) + 1
+    out = ["units lj", "atom_style atomic", f"lattice fcc {density}",
+           f"region box block 0 {cells} 0 {cells} 0 {cells}", "create_box 1 box",
+           "create_atoms 1 box", "mass 1 1.0",
+           f"velocity all create {2.0 * kT} {seed} mom yes dist gaussian loop geom",
+           f"pair_style lj/cut {r_cut}", f"pair_coeff 1 1 1.0 1.0 {r_cut}",
+           "pair_modify shift yes", "neighbor 0.3 bin", "neigh_modify delay 0 every 1 check yes",
+           f"timestep {dt}", f"fix nvt all nvt temp {kT} {kT} 0.5", "thermo 10000",
+           f"run {equilibrate}", "unfix nvt", "fix nve all nve",
+           "variable pxy equal pxy", "variable pxz equal pxz", "variable pyz equal pyz",
+           "variable t equal temp", "variable v equal vol"]
+    for b in range(blocks):
+        out += ["reset_timestep 0",  # the fixes' output steps are multiples of block_steps
+                f"fix SS{b} all ave/correlate {every} {lags} {block_steps} v_pxy v_pxz v_pyz "
+                "type auto ave one",
+                f"fix TT{b} all ave/time 10 {block_steps // 10} {block_steps} v_t",
+                f"run {block_steps}",
+                f"print \"GK_BLOCK $(trap(f_SS{b}[3]):%.10e) $(trap(f_SS{b}[4]):%.10e) "
+                f"$(trap(f_SS{b}[5]):%.10e) $(f_TT{b}:%.8f) $(v_v:%.8f)\"",
+                f"unfix SS{b}", f"unfix TT{b}"]
+    return out
+
+
+def green_kubo(density: float, kT: float, r_cut: float, dt: float = 0.005, every: int = 5,
+               **kwargs) -> list[float]:
+    """eta of each block of :func:`green_kubo_commands` [m/(sigma tau)]: V / (kT_block)
+    x (every dt) x the mean of the three integrals (trap sums lags in units of the sampling
+    interval)."""
+    with tempfile.TemporaryDirectory(prefix="nanorheo-lammps-gk-") as tmp:
+        log = run_commands(green_kubo_commands(density, kT, r_cut, dt=dt, every=every,
+                                               **kwargs), Setting(1, 1, None), tmp,
+                           timeout=7200)
+    etas = []
+    for line in log.splitlines():
+        m = _GK_BLOCK.match(line.strip())
+        if m:
+            sxy, sxz, syz, temp, vol = (float(g) for g in m.groups())
+            etas.append(vol / temp * every * dt * (sxy + sxz + syz) / 3.0)
+    return etas
