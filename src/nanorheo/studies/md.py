@@ -188,10 +188,14 @@ def diffusion(phis, pairs=("hard-sphere-like", "same-density"), base: dict | Non
             y = np.array([r["D_over_D0"] for r in sel])
             e = np.array([r["D_over_D0_err"] for r in sel])
             coef, cov, chi2 = weighted_lstsq(np.stack([np.ones_like(phi), phi], 1), y, e)
+            radius = parse(plan[0][2]).md.nanoparticles.radius
             slopes[name] = {"intercept": float(coef[0]), "slope": float(coef[1]),
                             "slope_err": float(math.sqrt(cov[1, 1])),
                             "intercept_err": float(math.sqrt(cov[0, 0])),
-                            "cichocki_felderhof": SLOPE_LONG}
+                            "cichocki_felderhof": SLOPE_LONG,
+                            # D(0) = kT / (6 pi eta a_h) (no slip) or kT / (4 pi eta a_h)
+                            "hydrodynamic_radius_no_slip": radius / float(coef[0]),
+                            "hydrodynamic_radius_slip": 1.5 * radius / float(coef[0])}
     result = {"points": rows, "fits": slopes, "base": base, "edge": edge}
     if out is not None:
         from nanorheo.analysis.plots import diffusion_plot
