@@ -170,20 +170,36 @@ REPORT_SOLVENT_VISCOSITY = (1.01, 0.02)
 
 def green_kubo_solvent(threads=None, blocks: int = 10, block_steps: int = 50_000) -> Check:
     """Green–Kubo viscosity of the report's solvent (kT = 1 at the NPT density at P = 0.1,
-    rc 3 shifted) against LAMMPS' SLLOD value on the same system within 3 combined standard
-    errors; the report's eta_s beside it."""
+    rc 3 shifted) against LAMMPS' Green–Kubo on the same system (run side by side when LAMMPS
+    is installed: :func:`nanorheo.backends.lammps.md.green_kubo`) within 3 combined standard
+    errors; LAMMPS' SLLOD value at 0.05 / tau and the report's eta_s beside it."""
+    from nanorheo.backends.lammps import lammps_available
+
     rho = LAMMPS_NPT_DENSITY[0]
     eta, err, kT, n = _green_kubo_eta(rho, 1.0, REPORT_SOLVENT_CUT, threads, blocks,
                                       block_steps)
-    ref, ref_err = LAMMPS_SOLVENT_VISCOSITY
-    z = (eta - ref) / math.hypot(err, ref_err)
+    sllod, sllod_err = LAMMPS_SOLVENT_VISCOSITY
+    z_sllod = (eta - sllod) / math.hypot(err, sllod_err)
     z_report = (eta - REPORT_SOLVENT_VISCOSITY[0]) / math.hypot(err, REPORT_SOLVENT_VISCOSITY[1])
+    beside = (f"{z_sllod:+.1f} sigma from LAMMPS SLLOD {sllod} ± {sllod_err}, {z_report:+.1f} "
+              f"sigma from the report's {REPORT_SOLVENT_VISCOSITY[0]}")
+    values = {"eta": eta, "error": err, "z_sllod": z_sllod, "z_report": z_report}
+    if not lammps_available():
+        return Check("green-kubo-report-solvent", abs(z_sllod) < 3.0,
+                     f"eta {eta:.3f} ± {err:.3f} at rho {rho}, kT {kT:.3f}, rc 3, {n} atoms: "
+                     f"{beside} (LAMMPS not installed: no Green–Kubo beside)",
+                     f"LAMMPS SLLOD {sllod} ± {sllod_err} within 3 sigma", values)
+    from nanorheo.backends.lammps import md as reference
+
+    etas = reference.green_kubo(rho, 1.0, REPORT_SOLVENT_CUT, blocks=blocks,
+                                block_steps=block_steps)
+    ref, ref_err = block_mean(etas)
+    z = (eta - ref) / math.hypot(err, ref_err)
+    values.update({"lammps_green_kubo": ref, "lammps_green_kubo_error": ref_err, "z": z})
     return Check("green-kubo-report-solvent", abs(z) < 3.0,
-                 f"eta {eta:.3f} ± {err:.3f} at rho {rho}, kT {kT:.3f}, rc 3, {n} atoms: "
-                 f"{z:+.1f} sigma from LAMMPS SLLOD {ref} ± {ref_err}, {z_report:+.1f} sigma "
-                 f"from the report's {REPORT_SOLVENT_VISCOSITY[0]}",
-                 f"LAMMPS SLLOD {ref} ± {ref_err} within 3 sigma",
-                 {"eta": eta, "error": err, "z_lammps": z, "z_report": z_report})
+                 f"eta {eta:.3f} ± {err:.3f} at rho {rho}, kT {kT:.3f}, rc 3, {n} atoms; LAMMPS "
+                 f"Green–Kubo on the same system {ref:.3f} ± {ref_err:.3f} ({z:+.1f} sigma); "
+                 f"{beside}", "LAMMPS Green–Kubo within 3 sigma", values)
 
 
 #: liquid state points (kT, rho) of the equation-of-state check, each with P >= 1
