@@ -35,6 +35,22 @@ def sheared_image(dx, dy, dz, L, delta):
     return min_image(dx - n * delta, L[0]), min_image(dy, L[1]), dz - L[2] * n, n
 
 
+@njit(parallel=True, cache=True)
+def wrap_in_place(positions, images, L):
+    """positions (N, 3) into [0, L) in place, the crossings counted in ``images`` (N, 3): x -=
+    floor(x / L) L, a tiny negative x that rounds to L folded onto 0 one image up (the same
+    arithmetic as :meth:`nanorheo.core.box.Box.wrap`)."""
+    for i in prange(positions.shape[0]):
+        for d in range(3):
+            s = math.floor(positions[i, d] / L[d])
+            x = positions[i, d] - s * L[d]
+            if x >= L[d]:
+                x = 0.0
+                s += 1.0
+            positions[i, d] = x
+            images[i, d] += int(s)
+
+
 def wrap_tables(shape, walls_z: bool = False) -> np.ndarray:
     """Lookup tables (3, max(shape) + 2) int32 for :func:`bin_index`.
 

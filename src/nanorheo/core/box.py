@@ -7,6 +7,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from nanorheo.core import _kernels
 from nanorheo.core.errors import require
 
 
@@ -75,6 +76,9 @@ class Box:
     def wrap(self, positions: np.ndarray, images: np.ndarray | None = None) -> None:
         """Wrap positions (N, 3) into the box in place, counting crossings in ``images``."""
         L = self.lengths
+        if images is not None and len(positions) > 0 and positions.flags.c_contiguous:
+            _kernels.wrap_in_place(positions, images, L)
+            return
         shift = np.floor(positions / L)
         positions -= shift * L
         # a tiny negative x rounds to x + L == L: fold that onto 0, one image up

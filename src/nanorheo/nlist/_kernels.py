@@ -345,3 +345,14 @@ def _cell_rows(c, x, xs, L, halfL, typeid, rc2, ncell, cell_offset, reach, order
             i = order[cstart[c] + t]
             counts[i] = fill[t]
             segment[i, ntypes] = fill[t]
+
+
+@njit(parallel=True, cache=True)
+def compact_rows(rows, first, counts, start, neigh):
+    """Copy the rows into one contiguous array: the neighbours of i are
+    ``neigh[start[i]:start[i+1]]``."""
+    for i in prange(counts.shape[0]):
+        a = start[i]
+        b = first[i]
+        for k in range(counts[i]):
+            neigh[a + k] = rows[b + k]

@@ -22,9 +22,9 @@ class Multi:
     Forces register the cutoff of each type pair with :meth:`require`; a type's cells are
     1/``subdivide`` of the list cutoff of its own pair (or of its smallest pair if it has
     none): finer cells visit fewer candidates (a sphere's 4/3 pi r^3 against (2 + 2/s)^3 r^3).
-    ``start``, ``neigh``, ``segment``: the neighbours of i are ``neigh[start[i]:][:segment[i,
-    -1]]`` (:meth:`row`; rows keep their spare capacity), grouped by type (those of type b
-    from ``start[i] + segment[i, b]``), then by cell and index: a fixed
+    ``start``, ``neigh``: the neighbours of i are ``neigh[start[i]:start[i+1]]`` (:meth:`row`;
+    int32, copied together from the search's rows), grouped by type (those of type b from
+    ``start[i] + segment[i, b]``), then by cell and index: a fixed
     order, the same for any thread count, and the per-type groups let the force kernels hoist
     each type pair's parameters. A checkpoint keeps the positions of the last build
     (:meth:`state_dict`), so a restart rebuilds the same list and sums in the same order.
@@ -159,8 +159,11 @@ class Multi:
             for t in np.unique(typeid[over]):
                 cap_type[t] = int(1.25 * counts[typeid == t].max()) + 16
         self._type_capacity = cap_type
-        # the rows stay where the search wrote them: row i is neigh[start[i]:][:segment[i, -1]]
-        self.start, self.neigh, self.segment = first, rows, segment
+        start = np.zeros(len(x) + 1, dtype=np.int64)
+        np.cumsum(counts, out=start[1:])
+        neigh = np.empty(start[-1], dtype=np.int32)
+        _kernels.compact_rows(rows, first, counts, start, neigh)
+        self.start, self.neigh, self.segment = start, neigh, segment  # contiguous: faster sums
         t = len(ncell)
         self.half = np.zeros((t, t), dtype=np.bool_)
         self.slab_start = np.zeros(1, dtype=np.int64)
@@ -181,7 +184,7 @@ class Multi:
 
     def row(self, i: int) -> np.ndarray:
         """The neighbours of particle ``i`` (in list order)."""
-        return self.neigh[self.start[i]:self.start[i] + self.segment[i, -1]]
+        return self.neigh[self.start[i]:self.start[i + 1]]
 
     @property
     def pairs(self) -> int:
