@@ -226,8 +226,9 @@ def _parser() -> argparse.ArgumentParser:
         mp.add_argument("--phi", default=phi, help="comma-separated volume fractions")
         mp.add_argument("--steps", type=int, default=None,
                         help="production steps per point (default: the base's)")
-        mp.add_argument("--edge", type=float, default=None,
-                        help="box edge each point fills [sigma] (default 28)")
+        mp.add_argument("--edge", default=None,
+                        help="box edge each point fills [sigma] (default 28); md-diffusion: "
+                             "one per pair, comma-separated")
         if name == "md-diffusion":
             mp.add_argument("--pairs", default="hard-sphere-like,same-density",
                             help="Hamaker pairs: hard-sphere-like (1, 72), same-density "

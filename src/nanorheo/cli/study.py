@@ -148,8 +148,9 @@ def _study_md(args) -> int:
     if args.steps is not None:
         require(args.steps >= 1000, "--steps", args.steps, "must be >= 1000")
         base = {**base, "run": {**base.get("run", {}), "production_steps": args.steps}}
-    edge = md_studies.EDGE if args.edge is None else args.edge
-    require(edge > 0, "--edge", edge, "must be > 0")
+    edges = [md_studies.EDGE] if args.edge is None else numbers(args.edge, "--edge")
+    require(all(e > 0 for e in edges), "--edge", args.edge, "must be > 0")
+    edge = edges[0]
     out = output_dir(args.out or Path("runs") / args.study, "--out")
     if args.study == "md-structure":
         res = md_studies.structure(phis, base, out, args.threads, edge)
@@ -163,7 +164,11 @@ def _study_md(args) -> int:
             ("r_ns", "g_ns_r", 7, ".3f"), ("h_ns", "g_ns_h", 7, ".3f")])
     else:
         pairs = [p.strip() for p in args.pairs.split(",") if p.strip()]
-        res = md_studies.diffusion(phis, pairs, base, out, args.threads, edge)
+        require(len(edges) in (1, len(pairs)), "--edge", args.edge,
+                f"must be one edge or one per pair ({len(pairs)})")
+        per_pair = dict(zip(pairs, edges * len(pairs) if len(edges) == 1 else edges,
+                            strict=False))
+        res = md_studies.diffusion(phis, pairs, base, out, args.threads, per_pair)
         print_table(res["points"], [("pair", "pair", 18, "s"), ("phi", "phi", 7, ".4f"),
                                     ("D/D0", "D_over_D0", 8, ".4f"),
                                     ("stderr", "D_over_D0_err", 8, ".4f")])

@@ -155,17 +155,20 @@ def _write_structure(out: Path, result: dict, curves: dict) -> None:
 
 def diffusion(phis, pairs=("hard-sphere-like", "same-density"), base: dict | None = None,
               out: str | Path | None = None, threads: int | None = None,
-              edge: float = EDGE) -> dict:
-    """Fig. 12: D(phi_v)/D0 for each Hamaker pair of :data:`HAMAKER_PAIRS`."""
+              edge: float | dict = EDGE) -> dict:
+    """Fig. 12: D(phi_v)/D0 for each Hamaker pair of :data:`HAMAKER_PAIRS`; ``edge`` one box
+    edge for all, or one per pair (a pair whose solvent NPT compresses more needs a larger
+    start)."""
     base = copy.deepcopy(STUDY_BASE if base is None else base)
     for name in pairs:
         require(name in HAMAKER_PAIRS, "--pairs", name, f"must be one of {list(HAMAKER_PAIRS)}")
+    edges = edge if isinstance(edge, dict) else {name: edge for name in pairs}
     out = None if out is None else Path(out)
     plan = []
     for name in pairs:
         A_nn, A_ns = HAMAKER_PAIRS[name]
         for phi in phis:
-            plan.append((name, phi, point(base, phi, edge, A_nn=A_nn, A_ns=A_ns),
+            plan.append((name, phi, point(base, phi, edges[name], A_nn=A_nn, A_ns=A_ns),
                          None if out is None else out / name / f"phi_{phi:.3f}"))
     _check([(d, s) for _, _, d, s in plan])
     rows = []
@@ -196,7 +199,7 @@ def diffusion(phis, pairs=("hard-sphere-like", "same-density"), base: dict | Non
                             # D(0) = kT / (6 pi eta a_h) (no slip) or kT / (4 pi eta a_h)
                             "hydrodynamic_radius_no_slip": radius / float(coef[0]),
                             "hydrodynamic_radius_slip": 1.5 * radius / float(coef[0])}
-    result = {"points": rows, "fits": slopes, "base": base, "edge": edge}
+    result = {"points": rows, "fits": slopes, "base": base, "edge": edges}
     if out is not None:
         from nanorheo.analysis.plots import diffusion_plot
 
