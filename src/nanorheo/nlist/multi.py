@@ -149,7 +149,7 @@ class Multi:
             np.cumsum(capacity, out=first[1:])
             rows = np.empty(first[-1], dtype=np.int32)
             counts = np.empty(len(x), dtype=np.int64)
-            segment = np.empty((len(x), len(ncell) + 1), dtype=np.int64)
+            segment = np.empty((len(x), len(ncell) + 1), dtype=np.int32)
             _kernels.multi_neighbor_rows(x, box.lengths, typeid, rc2, ncell, offset, reach,
                                          order, cstart, first, capacity, rows, counts, segment,
                                          half_type)
