@@ -73,10 +73,10 @@ def md_checks(integrator, kT: float, start: int, thermostatted: bool,
 
     checks: list[Check] = [Finite(arrays)]
     if thermostatted:
-        temperature = MeanNear("temperature", "mean kinetic temperature (3N - 3 degrees of "
-                                      "freedom) against kT, relative",
-                               lambda sim: sim.state.temperature(), kT, TEMPERATURE_WARN,
-                               TEMPERATURE_STOP, start)
+        temperature = MeanNear("temperature", "mean kinetic temperature (the methods' degrees "
+                               "of freedom) against kT, relative",
+                               lambda sim: 2.0 * sim.state.kinetic_energy() / integrator.dof, kT,
+                               TEMPERATURE_WARN, TEMPERATURE_STOP, start)
         checks += [temperature, Drift(temperature, DRIFT_WARN, DRIFT_STOP)]
     if conserving:
         checks.append(EnergyDrift(integrator, kT, start))

@@ -108,6 +108,12 @@ class Integrator(IntegratorBase):
                 m.integrator = self
                 self._every_step = True
 
+    @property
+    def dof(self) -> int:
+        """Degrees of freedom of the methods' particles (3 N - 3 for momentum-conserving
+        methods on every particle, 3 N under a bath)."""
+        return max(int(sum(m.dof for m in self.methods)), 1)
+
     def discard_method_states(self) -> None:
         """Forget the method states a checkpoint brought (they belong to other methods)."""
         self._pending = {}

@@ -1,8 +1,9 @@
 """Thermodynamic quantities of the particle engine: energies, temperature, the pressure tensor.
 
 The pressure tensor is P_ab = (sum_i m_i v_ia v_ib + sum_pairs r_ij,a F_ij,b) / V plus the tail
-pressure on the diagonal (Allen & Tildesley, section 2.4); the temperature counts 3 N - 3
-degrees of freedom (the centre of mass removed, LAMMPS' ``compute temp``).
+pressure on the diagonal (Allen & Tildesley, section 2.4); the temperature counts the degrees
+of freedom the methods leave (:attr:`nanorheo.md.Integrator.dof`: 3 N - 3 when they keep the
+momentum, as LAMMPS' ``compute temp``; 3 N under a Langevin bath).
 """
 
 from __future__ import annotations
@@ -42,7 +43,7 @@ def thermo(state, integrator) -> dict[str, float]:
     ``integrator`` (an :class:`nanorheo.md.Integrator` with ``virial_tensor=True``, forces
     computed): kinetic_energy, potential_energy and pressure with the tail corrections of the
     forces that have them, conserved = kinetic + potential + the thermostats' energy,
-    temperature 2 KE / (3 N - 3), pressure = trace / 3 and the tensor p_xx ... p_yz."""
+    temperature 2 KE / dof, pressure = trace / 3 and the tensor p_xx ... p_yz."""
     require(integrator.virial_tensor, "md.Integrator.virial_tensor", False,
             "must be True for the pressure tensor")
     box = state.box
@@ -55,7 +56,7 @@ def thermo(state, integrator) -> dict[str, float]:
     pe = integrator.potential_energy + tail_u
     out = {"kinetic_energy": ke, "potential_energy": pe,
            "conserved": ke + pe + integrator.reservoir_energy(),
-           "temperature": 2.0 * ke / max(3 * state.N - 3, 1),
+           "temperature": 2.0 * ke / integrator.dof,
            "pressure": float(tensor[:3].sum() / 3.0)}
     out.update({f"p_{c}": float(t) for c, t in zip(TENSOR_COMPONENTS, tensor, strict=True)})
     return out
