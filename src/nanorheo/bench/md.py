@@ -63,6 +63,7 @@ def md(problem: str = "lj", steps: int = 200, threads: int | None = None, repeat
     require(int(repeats) >= 1, "--repeats", repeats, "must be an integer >= 1")
     require(int(cells) >= 3, "--cells", cells, "must be an integer >= 3")
     threads = set_threads(threads)
+    lj_simulation(4).run(20, progress=False)  # compile the kernels: JIT memory is not the run's
     baseline = _rss_now()
     sim = lj_simulation(cells) if problem == "lj" else colloid_simulation()
     walls = _timed_runs(sim, WARMUP_STEPS, steps, repeats)
