@@ -87,6 +87,7 @@ def md_checks(integrator, kT: float, start: int, thermostatted: bool,
 
 
 def _builds(sim, integrator) -> tuple[float, str]:
+    """Builds per 100 steps so far (the first build counts against at least 100 steps)."""
     nl = integrator.nlist
     builds = getattr(nl, "builds", 0)
-    return 100.0 * builds / max(sim.timestep, 1), f"{builds} builds in {sim.timestep} steps"
+    return 100.0 * builds / max(sim.timestep, 100), f"{builds} builds in {sim.timestep} steps"

@@ -195,9 +195,11 @@ class Multi:
         """The positions and box edges of the last build (a checkpoint keeps them)."""
         if self._x0 is None:
             return {}
-        return {"x0": self._x0.copy(), "box0": self._box0.copy()}
+        return {"x0": self._x0.copy(), "box0": self._box0.copy(), "builds": self.builds}
 
     def load_state_dict(self, state: dict) -> None:
+        if "builds" in state:
+            self.builds = int(state["builds"])
         if "x0" in state:
             lengths = np.asarray(state["box0"], dtype=np.float64) if "box0" in state else None
             self._restore = (np.ascontiguousarray(state["x0"], dtype=np.float64), lengths)
