@@ -13,6 +13,7 @@ from nanorheo.bench.srd import _layer, _peak_rss, _rss_now, _timed_runs
 from nanorheo.core.box import Box
 from nanorheo.core.errors import require
 from nanorheo.core.state import Species, State
+from nanorheo.io.md_config import SKIN_SUSPENSION
 from nanorheo.simulation import Simulation, set_threads
 
 PROBLEMS = ("lj", "colloid")
@@ -35,7 +36,8 @@ def lj_simulation(cells: int = 20, seed: int = 1) -> Simulation:
 
 def colloid_simulation(seed: int = 1) -> Simulation:
     """The nanoparticle system from LAMMPS' data file: ``pair_style colloid`` per type pair
-    (shifted), the size-disparate list with skin 1, Nosé–Hoover at T = 1 (tau 0.5), dt 0.005."""
+    (shifted), the size-disparate list with our skin (:data:`nanorheo.io.md_config.
+    SKIN_SUSPENSION`; LAMMPS' input has 1.0), Nosé–Hoover at T = 1 (tau 0.5), dt 0.005."""
     from nanorheo import force, md, nlist
     from nanorheo.backends.lammps.data import read_data
 
@@ -44,7 +46,7 @@ def colloid_simulation(seed: int = 1) -> Simulation:
                Species("np", mass=data["masses"][2], radius=ref.NP_RADIUS)]
     state = State(Box(*data["lengths"]), data["positions"], data["velocities"], species=species,
                   images=data["images"], typeid=(data["types"] - 1).astype("int32"))
-    col = force.Colloid(nlist.Multi(buffer=ref.NP_SKIN), mode="shift")
+    col = force.Colloid(nlist.Multi(buffer=SKIN_SUSPENSION), mode="shift")
     for pair, (A, sigma, rc) in ref.NP_COEFFS.items():
         col.params[pair] = dict(A=A, sigma=sigma)
         col.r_cut[pair] = rc

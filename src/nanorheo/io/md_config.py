@@ -25,9 +25,10 @@ from nanorheo.md.build import MAX_PACKING
 REPORT_SOLVENT_VISCOSITY = 1.01
 #: Nosé–Hoover period of the NPT preparation [tau] and its barostat period [tau]
 NPT_TAU, NPT_TAU_P = 0.5, 5.0
-#: Verlet skin of the neighbour lists [sigma] (LAMMPS' inputs: 0.3 for LJ, 1.0 with
-#: nanoparticles)
-SKIN_LJ, SKIN_SUSPENSION = 0.3, 1.0
+#: Verlet skin of the neighbour lists [sigma]: 0.3 for LJ (LAMMPS' melt input); 0.6 with
+#: nanoparticles, the fastest of 0.4–1.0 on the benchmark suspension (LAMMPS' input: 1.0;
+#: docs/notes/2026-12-22-md-engine.md)
+SKIN_LJ, SKIN_SUSPENSION = 0.3, 0.6
 
 
 class SolventSection(_Section):
