@@ -88,7 +88,9 @@ def _lammps_side(problem, cores, steps, repeats, cells, ours) -> dict:
 
     if not lammps_available():
         return {"lammps": "not installed (pip install lammps mpich)"}
-    runs = [ref.benchmark(problem, s, steps, repeats, cells) for s in ref.settings_for(cores)]
+    skins = ref.NP_SKINS if problem == "colloid" else (None,)
+    runs = [ref.benchmark(problem, s, steps, repeats, cells, skin)
+            for s in ref.settings_for(cores) for skin in skins]
     best = max(runs, key=lambda r: r["atom_steps_per_s"])
     return {"lammps_atom_steps_per_s": best["atom_steps_per_s"],
             "lammps_best_setting": best["setting"],

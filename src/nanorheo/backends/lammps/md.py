@@ -86,14 +86,14 @@ def lj_commands(cells: int, steps: int, warmup: int = 50, repeats: int = 3) -> l
             "fix 1 all nve", "thermo 100", *_repeat_block(steps, warmup, repeats)]
 
 
-def _colloid_pair_commands() -> list[str]:
+def _colloid_pair_commands(skin: float = NP_SKIN) -> list[str]:
     d = 2 * NP_RADIUS
     diam = {"solvent": 0.0, "np": d}
     num = {"solvent": 1, "np": 2}
     out = [f"pair_style colloid {NP_COEFFS[('np', 'np')][2]}"]
     for (a, b), (A, sigma, rc) in NP_COEFFS.items():
         out.append(f"pair_coeff {num[a]} {num[b]} {A} {sigma} {diam[a]} {diam[b]} {rc}")
-    return out + ["pair_modify shift yes", f"neighbor {NP_SKIN} multi",
+    return out + ["pair_modify shift yes", f"neighbor {skin} multi",
                   "neigh_modify delay 0 every 1 check yes one 5000", "comm_modify mode multi"]
 
 
@@ -117,10 +117,12 @@ def np_build_commands(data: str, seed: int = 9137, equilibrate: int = 1000) -> l
             "reset_timestep 0", f"write_data {data} nocoeff"]
 
 
-def np_run_commands(data: str, steps: int, warmup: int = 50, repeats: int = 3) -> list[str]:
-    """Run the built nanoparticle system (the shared ``in.colloid_explicit``): NVT at T = 1."""
+def np_run_commands(data: str, steps: int, warmup: int = 50, repeats: int = 3,
+                    skin: float = NP_SKIN) -> list[str]:
+    """Run the built nanoparticle system (the shared ``in.colloid_explicit``, its skin 1.0
+    or ``skin``): NVT at T = 1."""
     return ["units lj", "atom_style atomic", "dimension 3", f"read_data {data}",
-            *_colloid_pair_commands(), f"timestep {NP_DT}",
+            *_colloid_pair_commands(skin), f"timestep {NP_DT}",
             f"fix 1 all nvt temp 1.0 1.0 {NP_TDAMP}", "thermo 100",
             *_repeat_block(steps, warmup, repeats)]
 
@@ -184,17 +186,24 @@ def np_data_file(cache: str | Path | None = None) -> Path:
     return path
 
 
+#: the skins LAMMPS runs the nanoparticle system at (its input's and ours): its fastest counts
+NP_SKINS = (NP_SKIN, 0.6)
+
+
 def benchmark(problem: str, setting: Setting, steps: int, repeats: int = 3,
-              cells: int = 20) -> dict:
+              cells: int = 20, skin: float | None = None) -> dict:
     """Time ``problem`` ("lj": the melt of 4 cells^3 atoms; "colloid": the nanoparticle
-    system) at ``setting``; the rate and memory of :func:`timed_rates`."""
+    system, at ``skin`` or its input's) at ``setting``; the rate and memory of
+    :func:`timed_rates`."""
     with tempfile.TemporaryDirectory(prefix="nanorheo-lammps-") as tmp:
         if problem == "lj":
             commands = lj_commands(cells, steps, repeats=repeats)
         else:
-            commands = np_run_commands(str(np_data_file()), steps, repeats=repeats)
+            commands = np_run_commands(str(np_data_file()), steps, repeats=repeats,
+                                       skin=NP_SKIN if skin is None else skin)
         out = timed_rates(run_commands(commands, setting, tmp))
-    return {**out, "setting": setting.label}
+    label = setting.label if skin is None else f"{setting.label}, skin {skin:g}"
+    return {**out, "setting": label}
 
 
 #: the lines :func:`green_kubo_commands` prints per block: the trapezoid integrals of the three
