@@ -194,3 +194,23 @@ def test_md_example_runs_shortened(path):
                    "sample_every": 10}
     res = md_run.run(parse(data), None, progress=False)
     assert res["steps"] == res["phases"]["run"] + 20 and res["status"] in ("complete", "warning")
+
+
+def test_nanoparticle_msd_is_relative_to_the_centre_of_mass():
+    """A uniform drift of the whole explicit system (what a Langevin bath on every atom
+    produces) does not enter the nanoparticles' MSD samples; in the implicit twin, whose
+    nanoparticles are independent Brownian particles, it does."""
+    for implicit in (False, True):
+        data = copy.deepcopy(SMALL)
+        if implicit:
+            data["md"]["solvent"] = {"model": "implicit"}
+            data["md"]["prepare"]["npt_steps"] = 0
+        job = md_run.build(parse(data))
+        job.integrator.bind(job.sim.state)
+        start = job.production.start
+        job.production.act(job.sim, start + 10)
+        job.sim.state.positions += np.array([1.3, -0.7, 2.1])
+        job.production.act(job.sim, start + 20)
+        first, second = job.production.positions
+        moved = np.abs(second - first).max()
+        assert (moved > 1.0) if implicit else (moved < 1e-9)

@@ -110,7 +110,10 @@ def phase_methods(config: MDConfig, phase: str) -> list:
 
 class Production(Operation):
     """The production's samples: thermodynamics every ``sample_every`` steps into block sums;
-    the nanoparticles' unwrapped positions every ``msd_every``; g(r) frames every
+    the nanoparticles' unwrapped positions every ``msd_every`` (with explicit solvent relative
+    to the whole system's centre of mass, which a Langevin bath on every atom lets wander:
+    its MSD grows as 3 kT t^2 / M, then 6 kT damp t / M, i.e. 0.008 sigma^2/tau for 12 000
+    atoms at damp 100, as large as the nanoparticles' D); g(r) frames every
     ``rdf_every`` summed per block, with the closest nanoparticle pair seen. Keeps the phase
     whose method states the integrator holds (see :meth:`MDRun.advance`)."""
 
@@ -146,7 +149,12 @@ class Production(Operation):
         nps = np.flatnonzero(st.typeid == _np_type(st)) if self.config.suspension else None
         if nps is not None and since % ms.msd_every == 0:
             order = nps[np.argsort(st.ids[nps])]
-            self.positions.append(st.unwrapped_positions()[order])
+            x = st.unwrapped_positions()
+            sample = x[order]
+            if not self.config.implicit:  # relative to the centre of mass: a bath on every
+                m = st.masses             # atom lets the whole system drift (D = kT damp/M)
+                sample = sample - (m @ x) / m.sum()
+            self.positions.append(sample)
         if since % ms.rdf_every == 0:
             self._rdf(st, nps, b)
 
