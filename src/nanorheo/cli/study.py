@@ -161,7 +161,9 @@ def _study_md(args) -> int:
             ("dr/err", "difference_r_sigmas", 7, ".1f"),
             ("h_ex", "explicit_g_nn_h", 7, ".3f"), ("h_im", "implicit_g_nn_h", 7, ".3f"),
             ("dh/err", "difference_h_sigmas", 7, ".1f"),
-            ("r_ns", "g_ns_r", 7, ".3f"), ("h_ns", "g_ns_h", 7, ".3f")])
+            ("r_ns", "g_ns_r", 7, ".3f"), ("h_ns", "g_ns_h", 7, ".3f"),
+            ("r_layer", "layer_r", 8, ".3f"), ("h_ex", "layer_h_explicit", 7, ".3f"),
+            ("h_im", "layer_h_implicit", 7, ".3f"), ("dh/err", "layer_sigmas", 7, ".1f")])
     else:
         pairs = [p.strip() for p in args.pairs.split(",") if p.strip()]
         require(len(edges) in (1, len(pairs)), "--edge", args.edge,

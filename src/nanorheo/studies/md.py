@@ -3,7 +3,8 @@
 - :func:`structure`: g_nn(r) and g_ns(r) at each volume fraction, explicit solvent against the
   implicit twin (the same nanoparticles at the explicit run's volume fraction after its NPT,
   the solvent removed, a Stokes-friction Langevin bath): first-peak position and height with
-  block errors and their explicit - implicit difference in standard errors.
+  block errors and their explicit - implicit difference in standard errors, and the
+  explicit g_nn's solvent-separated peak against the implicit g_nn there.
 - :func:`diffusion`: D(phi_v) / D0 of the nanoparticles for each Hamaker pair (Yeh–Hummer
   corrected, D0 = kT / (6 pi eta_s a)), with the initial slope of a weighted line at low phi_v
   against Cichocki & Felderhof's long-time -2.1.
@@ -121,13 +122,34 @@ def structure(phis, base: dict | None = None, out: str | Path | None = None,
             diff = row[f"explicit_g_nn_{what}"] - row[f"implicit_g_nn_{what}"]
             err = math.hypot(row[f"explicit_g_nn_{what}_err"], row[f"implicit_g_nn_{what}_err"])
             row[f"difference_{what}"], row[f"difference_{what}_sigmas"] = diff, diff / err
-        rows.append(row)
         if sub is not None:
             curves[phi] = (_table(sub / "rdf.csv"), _table(isub / "rdf.csv"))
+            row.update(solvent_separated_peak(*curves[phi], row["explicit_g_nn_r"]))
+        rows.append(row)
     result = {"points": rows, "base": base, "edge": edge}
     if out is not None:
         _write_structure(out, result, curves)
     return result
+
+
+#: where the solvent-separated peak of g_nn lies beyond the contact peak [sigma]: one solvent
+#: diameter, give or take
+LAYER_WINDOW = (0.6, 1.6)
+
+
+def solvent_separated_peak(explicit: dict, implicit: dict, contact: float) -> dict:
+    """The explicit-solvent g_nn's maximum in :data:`LAYER_WINDOW` beyond the contact peak at
+    ``contact``: two nanoparticles with a solvent layer between them; its position and height
+    with the bin's block error, the implicit g_nn in the same bin and the difference in
+    standard errors."""
+    r, g, e = explicit["r"], explicit["g_nn"], explicit["g_nn_stderr"]
+    window = np.flatnonzero((r >= contact + LAYER_WINDOW[0]) & (r <= contact + LAYER_WINDOW[1]))
+    k = int(window[np.argmax(g[window])])
+    hi, ei = implicit["g_nn"][k], implicit["g_nn_stderr"][k]
+    return {"layer_r": float(r[k]), "layer_h_explicit": float(g[k]),
+            "layer_h_explicit_err": float(e[k]), "layer_h_implicit": float(hi),
+            "layer_h_implicit_err": float(ei),
+            "layer_sigmas": float((g[k] - hi) / math.hypot(e[k], ei))}
 
 
 def _numeric(rows: list[dict]) -> dict:
