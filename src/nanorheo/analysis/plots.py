@@ -104,9 +104,9 @@ def rdf_plot(path: str | Path, curves: dict, column: str, title: str,
     fig, ax = plt.subplots(figsize=(6, 4), dpi=120)
     for k, (phi, (ex, im)) in enumerate(sorted(curves.items())):
         style = styles[k % len(styles)]
-        ax.plot(ex["r"], ex[column], style, color="k", label=f"explicit, phi {phi:.2f}")
+        ax.plot(ex["r"], ex[column], style, color="k", label=f"explicit, phi {phi:.3f}")
         if implicit:
-            ax.plot(im["r"], im[column], style, color="C3", label=f"implicit, phi {phi:.2f}")
+            ax.plot(im["r"], im[column], style, color="C3", label=f"implicit, phi {phi:.3f}")
     ax.set_xlabel(r"r [$\sigma$]")
     ax.set_ylabel(column)
     ax.set_title(title, fontsize=9)

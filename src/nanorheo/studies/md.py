@@ -122,9 +122,9 @@ def structure(phis, base: dict | None = None, out: str | Path | None = None,
             diff = row[f"explicit_g_nn_{what}"] - row[f"implicit_g_nn_{what}"]
             err = math.hypot(row[f"explicit_g_nn_{what}_err"], row[f"implicit_g_nn_{what}_err"])
             row[f"difference_{what}"], row[f"difference_{what}_sigmas"] = diff, diff / err
-        if sub is not None:
-            curves[phi] = (_table(sub / "rdf.csv"), _table(isub / "rdf.csv"))
-            row.update(solvent_separated_peak(*curves[phi], row["explicit_g_nn_r"]))
+        if sub is not None:  # keyed by the volume fraction after NPT
+            curves[phi_actual] = (_table(sub / "rdf.csv"), _table(isub / "rdf.csv"))
+            row.update(solvent_separated_peak(*curves[phi_actual], row["explicit_g_nn_r"]))
         rows.append(row)
     result = {"points": rows, "base": base, "edge": edge}
     if out is not None:
