@@ -423,6 +423,9 @@ def write_outputs(job: MDRun, out: Path, res: dict) -> None:
         mean = g.mean(axis=0)
         err = (g.std(axis=0, ddof=1) / math.sqrt(len(g)) if len(g) >= 2
                else np.full_like(mean, np.nan))
+        if job.config.suspension:  # g_ns is measured out to radius + G_NS_REACH only
+            beyond = prod.r > job.config.md.nanoparticles.radius + G_NS_REACH
+            mean[1, beyond] = err[1, beyond] = np.nan
         cols = ({"r": prod.r, "g_nn": mean[0], "g_nn_stderr": err[0], "g_ns": mean[1],
                  "g_ns_stderr": err[1]} if job.config.suspension else
                 {"r": prod.r, "g": mean[0], "g_stderr": err[0]})
