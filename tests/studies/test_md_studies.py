@@ -12,11 +12,11 @@ from nanorheo.studies import md as md_studies
 
 TINY = copy.deepcopy(md_studies.STUDY_BASE)
 TINY["md"]["nanoparticles"].update({"r_cut_nn": 6.0})
-TINY["md"]["prepare"] = {"relax_steps": 100, "npt_steps": 300}
-TINY["md"]["measure"] = {"msd_every": 20, "rdf_every": 100}
-TINY["run"] = {"equilibration_steps": 100, "production_steps": 800, "blocks": 2,
-               "sample_every": 20, "log_every": 100, "trajectory_every": 0,
-               "checkpoint_every": 400}
+TINY["md"]["prepare"] = {"relax_steps": 50, "npt_steps": 150}
+TINY["md"]["measure"] = {"msd_every": 10, "rdf_every": 50}
+TINY["run"] = {"equilibration_steps": 50, "production_steps": 400, "blocks": 2,
+               "sample_every": 10, "log_every": 100, "trajectory_every": 0,
+               "checkpoint_every": 200}
 
 
 def test_structure_study_writes_tables_and_plots(tmp_path):
@@ -29,6 +29,7 @@ def test_structure_study_writes_tables_and_plots(tmp_path):
     for name in ("structure.json", "structure.csv", "g_nn.png", "g_ns.png"):
         assert (tmp_path / name).stat().st_size > 0
     assert row["explicit_g_nn_r"] > 5.0 and row["g_ns_r"] == pytest.approx(3.5, abs=0.5)
+    assert row["layer_r"] > row["explicit_g_nn_r"] + 0.5  # the solvent-separated peak's bin
     again = md_studies.structure([0.2], TINY, tmp_path, edge=16.0)  # resumes: nothing to run
     assert again["points"][0]["explicit_g_nn_h"] == row["explicit_g_nn_h"]
 

@@ -244,8 +244,12 @@ class MDRun:
         self.production.phase = k
 
     def advance(self, steps: int, progress: bool | None = None) -> None:
-        """``steps`` steps through the phases, each with its own methods."""
+        """``steps`` steps through the phases, each with its own methods (none: the
+        integrator is bound all the same, so the results read a computed state)."""
         sim, end = self.sim, self.sim.timestep + steps
+        if steps == 0:
+            self._enter(self.phase_at(sim.timestep))
+            sim.run(0, progress=False)
         while sim.timestep < end:
             k = self.phase_at(sim.timestep)
             if k != self.production.phase or self.integrator._state is None:
