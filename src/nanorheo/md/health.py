@@ -13,7 +13,7 @@
 
 from __future__ import annotations
 
-from nanorheo.health import Check, Drift, Finite, Gauge, MeanNear
+from nanorheo.health import Check, Drift, Finite, Gauge, MeanNear, Reading
 from nanorheo.md.thermo import thermo
 
 #: relative deviation of the mean temperature from kT: warn, stop
@@ -38,9 +38,7 @@ class EnergyDrift(Check):
         self.integrator, self.kT, self.start = integrator, float(kT), int(start)
         self.initial: float | None = None
 
-    def sample(self, sim, timestep: int):
-        from nanorheo.health import Reading
-
+    def sample(self, sim, timestep: int) -> Reading:
         if timestep < self.start:
             return Reading(0.0, 0.0, "before the production")
         e = thermo(sim.state, self.integrator)["conserved"]

@@ -255,6 +255,7 @@ def nve_drift_suspension(threads=None, steps: int = 100_000) -> Check:
     (A_nn 1, A_ns 72; cutoffs 3, a + 4 and 12.5: the benchmark input's, as 5 a needs a box
     of > 52 sigma), after relax, NPT and 5 000 Nosé–Hoover steps: the conserved energy's drift
     per particle over ``steps`` (linear fit of log.csv-like samples)."""
+    from nanorheo import md
     from nanorheo.io.config import parse
     from nanorheo.md.thermo import thermo
     from nanorheo.run import md as md_run
@@ -268,7 +269,7 @@ def nve_drift_suspension(threads=None, steps: int = 100_000) -> Check:
     job = md_run.build(config, threads)
     job.advance(job.production.start)
     integ = job.integrator
-    integ.methods = [md_run.md.methods.NVE()]
+    integ.methods = [md.methods.NVE()]
     integ.select(job.sim.state)
     every = 500
     e, temps = [], []
