@@ -252,18 +252,21 @@ class Drift(Check):
     """The drift of a :class:`MeanNear` quantity over the production: measure = |slope| x
     (span of the samples) / target, from a least-squares line; warn bound ``rel_warn`` plus
     ``SIGMAS`` standard errors of the slope times the span; stop when the drift less those
-    errors passes ``rel_stop``. Reads the samples of ``of``, so it must be sampled after it."""
+    errors passes ``rel_stop``; judged from ``min_samples`` production samples on (the slope of
+    a few correlated samples has an error far larger than its formula says). Reads the samples
+    of ``of``, so it must be sampled after it."""
 
-    def __init__(self, of: MeanNear, rel_warn: float, rel_stop: float):
+    def __init__(self, of: MeanNear, rel_warn: float, rel_stop: float,
+                 min_samples: int = MIN_SAMPLES):
         super().__init__(rel_warn, rel_stop)
-        self.of = of
+        self.of, self.min_samples = of, int(min_samples)
         self.name = f"{of.name}-drift"
         self.description = f"drift over the production of: {of.description}"
         self._err = 0.0
 
     def sample(self, sim, timestep: int) -> Reading:
         m = self.of.moments
-        if m.n < MIN_SAMPLES:
+        if m.n < self.min_samples:
             return Reading(0.0, 0.0, "too few production samples")
         slope, err, span = m.slope()
         scale = abs(self.of.target)

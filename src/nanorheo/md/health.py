@@ -18,8 +18,10 @@ from nanorheo.md.thermo import thermo
 
 #: relative deviation of the mean temperature from kT: warn, stop
 TEMPERATURE_WARN, TEMPERATURE_STOP = 0.02, 0.5
-#: temperature drift over the production, relative to kT: warn, stop
-DRIFT_WARN, DRIFT_STOP = 0.02, 0.5
+#: temperature drift over the production, relative to kT: warn, stop, and the production
+#: samples it waits for (a few samples of a small bath-coupled system warned falsely: 40
+#: nanoparticles, 6 samples, "+0.275 of the target")
+DRIFT_WARN, DRIFT_STOP, DRIFT_SAMPLES = 0.02, 0.5, 20
 #: change of the conserved energy since the production began / (N kT): warn, stop
 ENERGY_WARN, ENERGY_STOP = 1e-3, 0.1
 #: neighbour-list builds per 100 steps beyond which the skin is too thin: warn
@@ -75,7 +77,7 @@ def md_checks(integrator, kT: float, start: int, thermostatted: bool,
                                "of freedom) against kT, relative",
                                lambda sim: 2.0 * sim.state.kinetic_energy() / integrator.dof, kT,
                                TEMPERATURE_WARN, TEMPERATURE_STOP, start)
-        checks += [temperature, Drift(temperature, DRIFT_WARN, DRIFT_STOP)]
+        checks += [temperature, Drift(temperature, DRIFT_WARN, DRIFT_STOP, DRIFT_SAMPLES)]
     if conserving:
         checks.append(EnergyDrift(integrator, kT, start))
     checks.append(Gauge("neighbour-builds", "neighbour-list builds per 100 steps (a rebuild when "
