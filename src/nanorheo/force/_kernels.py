@@ -334,46 +334,26 @@ def half_pair_forces(x, L, typeid, type_radius, start, segment, neigh, kind, par
                     lj = kind == KIND_LJ or (kind == KIND_COLLOID and ai == 0.0 and ab == 0.0)
                     eps = p[0] if kind == KIND_LJ else p[0] / 144.0
                     s2 = p[1] * p[1]
-                    if lj:
-                        for q in range(lo, hi):
-                            j = neigh[q]
-                            dx = nearest_image(xi - x[j, 0], L[0], hx)
-                            dy = nearest_image(yi - x[j, 1], L[1], hy)
-                            dz = nearest_image(zi - x[j, 2], L[2], hz)
-                            r2 = dx * dx + dy * dy + dz * dz
-                            inside = 1.0 if r2 < cut2 else 0.0
-                            ir2 = 1.0 / r2
-                            sr2 = s2 * ir2
-                            sr6 = sr2 * sr2 * sr2
-                            g = inside * 24.0 * eps * (2.0 * sr6 * sr6 - sr6) * ir2
-                            gx, gy, gz = g * dx, g * dy, g * dz
-                            fx += gx
-                            fy += gy
-                            fz += gz
-                            forces[j, 0] -= gx
-                            forces[j, 1] -= gy
-                            forces[j, 2] -= gz
-                            e += inside * (4.0 * eps * (sr6 * sr6 - sr6) - sh)
-                            w += gx * dz
-                            if with_tensor:
-                                txx += gx * dx
-                                tyy += gy * dy
-                                tzz += gz * dz
-                                txy += gx * dy
-                                txz += gx * dz
-                                tyz += gy * dz
-                        continue
                     for q in range(lo, hi):
                         j = neigh[q]
                         dx = nearest_image(xi - x[j, 0], L[0], hx)
                         dy = nearest_image(yi - x[j, 1], L[1], hy)
                         dz = nearest_image(zi - x[j, 2], L[2], hz)
                         r2 = dx * dx + dy * dy + dz * dz
-                        if r2 >= cut2:
-                            continue
-                        r = math.sqrt(r2)
-                        uu, du = pair_energy(kind, r, ai, ab, p)
-                        g = -du / r
+                        if lj:
+                            inside = 1.0 if r2 < cut2 else 0.0
+                            ir2 = 1.0 / r2
+                            sr2 = s2 * ir2
+                            sr6 = sr2 * sr2 * sr2
+                            g = inside * 24.0 * eps * (2.0 * sr6 * sr6 - sr6) * ir2
+                            u = inside * (4.0 * eps * (sr6 * sr6 - sr6) - sh)
+                        else:
+                            if r2 >= cut2:
+                                continue
+                            r = math.sqrt(r2)
+                            uu, du = pair_energy(kind, r, ai, ab, p)
+                            g = -du / r
+                            u = uu - sh
                         gx, gy, gz = g * dx, g * dy, g * dz
                         fx += gx
                         fy += gy
@@ -381,7 +361,7 @@ def half_pair_forces(x, L, typeid, type_radius, start, segment, neigh, kind, par
                         forces[j, 0] -= gx
                         forces[j, 1] -= gy
                         forces[j, 2] -= gz
-                        e += uu - sh
+                        e += u
                         w += gx * dz
                         if with_tensor:
                             txx += gx * dx
