@@ -187,8 +187,7 @@ def test_md_example_runs_shortened(path):
     config = load(path)
     assert isinstance(config, MDConfig)
     data = config.model_dump(mode="json", exclude_none=True)
-    npt = config.md.prepare.npt(config.suspension and not config.implicit)
-    data["md"]["prepare"].update(relax_steps=5, npt_steps=5 if npt else 0)
+    data["md"]["prepare"].update(relax_steps=5, npt_steps=5 if config.npt_steps else 0)
     data["md"]["measure"].update(msd_every=10, rdf_every=10, green_kubo_every=1)
     data["run"] = {"equilibration_steps": 0, "production_steps": 20, "blocks": 2,
                    "sample_every": 10}
@@ -214,3 +213,22 @@ def test_nanoparticle_msd_is_relative_to_the_centre_of_mass():
         first, second = job.production.positions
         moved = np.abs(second - first).max()
         assert (moved > 1.0) if implicit else (moved < 1e-9)
+
+
+def test_a_drifting_nve_run_is_flagged():
+    """NVE of an LJ liquid at too long a time step (0.02 tau): the conserved energy walks away
+    and the energy-drift check says so (status warning, not complete); at 0.005 it stays ok."""
+    def run(dt):
+        data = {"seed": 3, "md": {"dt": dt, "kT": 1.0,
+                                  "solvent": {"cells": 4, "r_cut": 2.5, "density": 0.8},
+                                  "method": {"kind": "nve"}, "prepare": {"relax_steps": 0},
+                                  "measure": {"rdf_every": 100}},
+                "run": {"equilibration_steps": 100, "production_steps": 2000, "blocks": 2,
+                        "sample_every": 100, "trajectory_every": 0, "checkpoint_every": 0}}
+        res = md_run.run(parse(data), None, progress=False)
+        return res, next(c for c in res["health"]["checks"] if c["name"] == "energy-drift")
+
+    bad, drift = run(0.02)
+    assert drift["status"] != "ok" and bad["status"] != "complete", drift
+    good, drift = run(0.005)
+    assert drift["status"] == "ok" and good["status"] == "complete", drift

@@ -226,7 +226,6 @@ class MDConfig(_Section):
         return self.md.dt
 
     @property
-    def prepare_steps(self) -> int:
-        """Steps before the equilibration: relax + NPT."""
-        p = self.md.prepare
-        return p.relax_steps + p.npt(self.suspension and not self.implicit)
+    def npt_steps(self) -> int:
+        """NPT steps of this run (prepare.npt_steps, or its default for this system)."""
+        return self.md.prepare.npt(self.suspension and not self.implicit)

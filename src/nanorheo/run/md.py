@@ -86,9 +86,8 @@ def build_forces(config: MDConfig) -> list:
 def phases(config: MDConfig) -> list[tuple[str, int]]:
     """(name, first step) of each phase: relax, npt, run (the equilibration and the
     production, both with ``md.method``)."""
-    p = config.md.prepare
-    npt = p.npt(config.suspension and not config.implicit)
-    return [("relax", 0), ("npt", p.relax_steps), ("run", p.relax_steps + npt)]
+    relax = config.md.prepare.relax_steps
+    return [("relax", 0), ("npt", relax), ("run", relax + config.npt_steps)]
 
 
 def phase_methods(config: MDConfig, phase: str) -> list:
