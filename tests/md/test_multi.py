@@ -186,3 +186,41 @@ def test_newton_pairs_are_bit_identical_for_any_thread_count():
     assert nl.pairs * 2 == full.pairs
     np.testing.assert_allclose(ia.virial, ic.virial, rtol=1e-10)
     np.testing.assert_allclose(a.positions, c.positions, rtol=0, atol=1e-9)
+
+
+@pytest.mark.parametrize("layers", range(4, 40))
+def test_newton_slabs_are_whole_layers_shared_evenly_by_two_threads(layers):
+    """The slabs of the Newton kernel are a multiple of 4 runs of whole, consecutive z layers
+    (each at least one layer, so a slab's pairs reach only the next), and the two halves of
+    each colour's slabs (2 threads' shares) differ by at most one layer."""
+    from nanorheo.nlist.multi import slab_layers
+    slab = slab_layers(layers)
+    assert len(slab) == layers and slab[0] == 0 and (np.diff(slab) >= 0).all()
+    size = np.bincount(slab)
+    assert len(size) % 4 == 0 and (size >= 1).all() and (np.diff(slab) <= 1).all()
+    for colour in (0, 1):
+        mine = size[colour::2]
+        assert abs(mine[:len(mine) // 2].sum() - mine[len(mine) // 2:].sum()) <= 1
+
+
+def test_a_form_other_than_lennard_jones_keeps_both_rows():
+    """A pair form the Newton kernel does not evaluate (WCA) turns Newton's law off in its
+    Multi list: the point particles' pairs stay in both rows and the forces equal the
+    generic kernel's over a Cell list."""
+    box, x, typeid = _mixture(seed=3)
+    typeid[typeid == 2] = 0
+    results = []
+    for nl in (nlist.Multi(buffer=0.3), nlist.Cell(buffer=0.3)):
+        wca = force.WCA(nl)
+        for pair, contact in ((("lj", "lj"), 1.0), (("lj", "np"), 3.5), (("np", "np"), 6.0)):
+            wca.params[pair] = dict(epsilon=1.0, sigma_add=1.0)
+            wca.r_cut[pair] = 2.0 ** (1.0 / 6.0) * contact
+        st = State(box, x, np.zeros_like(x), species=SPECIES[:2], typeid=typeid)
+        f, e, w = np.zeros_like(x), np.zeros(len(x)), np.zeros(len(x))
+        wca.compute(st.positions, st.typeid, st.radius, st.species, box, f, e, w)
+        results.append(f)
+        if isinstance(nl, nlist.Multi):
+            assert not nl.newton and not nl.half.any()
+    assert np.abs(results[1]).max() > 1.0
+    np.testing.assert_allclose(results[0], results[1], rtol=0,
+                               atol=1e-12 * np.abs(results[1]).max())

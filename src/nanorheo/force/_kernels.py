@@ -288,94 +288,114 @@ def typed_pair_forces(x, L, typeid, type_radius, start, segment, neigh, kind, pa
     return closest[i], (i if closest[i] < np.inf else -1)
 
 
-@njit(parallel=True, cache=True)
-def half_pair_forces(x, L, typeid, type_radius, start, segment, neigh, kind, params, rc2, shift,
-                     forces, energy, virial, tensor, half, slab_start, slab_members):
-    """Add the pairs of the type pairs kept once (``half[a, b]``, point particles) with
-    Newton's third law: each pair's force to both particles, its energy and virial (and
-    tensor) to the row's particle i (their sums are what is read). The slabs of the list
+#: LLVM fast-math flags that let the row loops vectorise (reassociated sums, fused
+#: multiply-adds, reciprocals) and keep IEEE NaN and inf, which the health checks read
+VECTOR_MATH = {"reassoc", "contract", "arcp", "nsz"}
+
+
+@njit(cache=True, inline="always")
+def _image(d, length, half):
+    """:func:`nearest_image` as selects (vectorisable)."""
+    return d - length if d > half else (d + length if d < -half else d)
+
+
+#: the pair kinds :func:`half_pair_forces` evaluates (Lennard-Jones between point particles);
+#: a list keeps the pairs of other kinds in both rows
+NEWTON_KINDS = (KIND_LJ, KIND_COLLOID)
+
+
+@njit(parallel=True, cache=True, fastmath=VECTOR_MATH)
+def half_pair_forces(xt, L, typeid, start, segment, neigh, kind, params, rc2, shift, forces,
+                     energy, virial, tensor, slab_start, slab_members):
+    """Add the Lennard-Jones pairs (a kind of :data:`NEWTON_KINDS`: LJ, or ``colloid``
+    between point particles, epsilon = A/144) of the type kept once in the list (the slabs'
+    members, each with the neighbours of its own type) with Newton's third law: each pair's
+    force to both particles, its energy and virial (and tensor) to the row's particle i
+    (their sums are what is read). ``xt`` (3, N): the wrapped positions by coordinate. A row
+    is evaluated branch-free as :func:`typed_pair_forces` in a vectorised pass into buffers,
+    then its reactions are subtracted from the neighbours in list order. The slabs
     (``slab_start``, ``slab_members``: each slab's particles in index order) touch only
     themselves and the next slab, so the even slabs run in parallel, then the odd ones; every
-    particle's sum runs in an order fixed by the list, the same for any thread count.
-    Lennard-Jones kinds branch-free as :func:`typed_pair_forces`, other forms by
-    :func:`pair_energy`."""
-    ntypes = type_radius.shape[0]
+    particle's sum runs in an order fixed by the list, the same for any thread count."""
     slabs = slab_start.shape[0] - 1
     with_tensor = tensor.shape[0] > 0
-    hx, hy, hz = 0.5 * L[0], 0.5 * L[1], 0.5 * L[2]
+    xs, ys, zs = xt[0], xt[1], xt[2]
+    Lx, Ly, Lz = L[0], L[1], L[2]
+    hx, hy, hz = 0.5 * Lx, 0.5 * Ly, 0.5 * Lz
+    width = 1
+    for i in range(segment.shape[0]):
+        width = max(width, segment[i, -1])
     for colour in range(2):
         for k in prange(slabs // 2):
             s = 2 * k + colour
+            gxb = np.empty(width)  # three buffers: more defeat the vectoriser's alias checks
+            gyb = np.empty(width)
+            gzb = np.empty(width)
             for idx in range(slab_start[s], slab_start[s + 1]):
                 i = slab_members[idx]
-                ti = typeid[i]
-                ai = type_radius[ti]
-                xi, yi, zi = x[i, 0], x[i, 1], x[i, 2]
+                t_i = typeid[i]
+                lo = start[i] + segment[i, t_i]
+                n = segment[i, t_i + 1] - segment[i, t_i]
+                cut2 = rc2[t_i, t_i]
+                sh = shift[t_i, t_i]
+                eps = params[t_i, t_i, 0] if kind == KIND_LJ else params[t_i, t_i, 0] / 144.0
+                s2 = params[t_i, t_i, 1] * params[t_i, t_i, 1]
+                e24 = 24.0 * eps
+                e4 = 4.0 * eps
+                xi, yi, zi = xs[i], ys[i], zs[i]
                 fx = 0.0
                 fy = 0.0
                 fz = 0.0
                 e = 0.0
                 w = 0.0
-                txx = 0.0
-                tyy = 0.0
-                tzz = 0.0
-                txy = 0.0
-                txz = 0.0
-                tyz = 0.0
-                for b in range(ntypes):
-                    if not half[ti, b]:
-                        continue
-                    lo = start[i] + segment[i, b]
-                    hi = start[i] + segment[i, b + 1]
-                    cut2 = rc2[ti, b]
-                    p = params[ti, b]
-                    sh = shift[ti, b]
-                    ab = type_radius[b]
-                    lj = kind == KIND_LJ or (kind == KIND_COLLOID and ai == 0.0 and ab == 0.0)
-                    eps = p[0] if kind == KIND_LJ else p[0] / 144.0
-                    s2 = p[1] * p[1]
-                    for q in range(lo, hi):
-                        j = neigh[q]
-                        dx = nearest_image(xi - x[j, 0], L[0], hx)
-                        dy = nearest_image(yi - x[j, 1], L[1], hy)
-                        dz = nearest_image(zi - x[j, 2], L[2], hz)
-                        r2 = dx * dx + dy * dy + dz * dz
-                        if lj:
-                            inside = 1.0 if r2 < cut2 else 0.0
-                            ir2 = 1.0 / r2
-                            sr2 = s2 * ir2
-                            sr6 = sr2 * sr2 * sr2
-                            g = inside * 24.0 * eps * (2.0 * sr6 * sr6 - sr6) * ir2
-                            u = inside * (4.0 * eps * (sr6 * sr6 - sr6) - sh)
-                        else:
-                            if r2 >= cut2:
-                                continue
-                            r = math.sqrt(r2)
-                            uu, du = pair_energy(kind, r, ai, ab, p)
-                            g = -du / r
-                            u = uu - sh
-                        gx, gy, gz = g * dx, g * dy, g * dz
-                        fx += gx
-                        fy += gy
-                        fz += gz
-                        forces[j, 0] -= gx
-                        forces[j, 1] -= gy
-                        forces[j, 2] -= gz
-                        e += u
-                        w += gx * dz
-                        if with_tensor:
-                            txx += gx * dx
-                            tyy += gy * dy
-                            tzz += gz * dz
-                            txy += gx * dy
-                            txz += gx * dz
-                            tyz += gy * dz
+                for t in range(n):  # (a row function or a branch to other forms: no vectors)
+                    j = neigh[lo + t]
+                    dx = _image(xi - xs[j], Lx, hx)
+                    dy = _image(yi - ys[j], Ly, hy)
+                    dz = _image(zi - zs[j], Lz, hz)
+                    r2 = dx * dx + dy * dy + dz * dz
+                    inside = 1.0 if r2 < cut2 else 0.0
+                    ir2 = 1.0 / r2
+                    sr2 = s2 * ir2
+                    sr6 = sr2 * sr2 * sr2
+                    g = inside * e24 * (2.0 * sr6 * sr6 - sr6) * ir2
+                    e += inside * (e4 * (sr6 * sr6 - sr6) - sh)
+                    gx, gy, gz = g * dx, g * dy, g * dz
+                    gxb[t] = gx
+                    gyb[t] = gy
+                    gzb[t] = gz
+                    fx += gx
+                    fy += gy
+                    fz += gz
+                    w += gx * dz
+                for t in range(n):  # the reactions, in list order
+                    j = neigh[lo + t]
+                    forces[j, 0] -= gxb[t]
+                    forces[j, 1] -= gyb[t]
+                    forces[j, 2] -= gzb[t]
                 forces[i, 0] += fx
                 forces[i, 1] += fy
                 forces[i, 2] += fz
                 energy[i] += e
                 virial[i] += w
-                if with_tensor:
+                if with_tensor:  # the pair vectors again: a fourth buffer costs more
+                    txx = 0.0
+                    tyy = 0.0
+                    tzz = 0.0
+                    txy = 0.0
+                    txz = 0.0
+                    tyz = 0.0
+                    for t in range(n):
+                        j = neigh[lo + t]
+                        dx = _image(xi - xs[j], Lx, hx)
+                        dy = _image(yi - ys[j], Ly, hy)
+                        dz = _image(zi - zs[j], Lz, hz)
+                        txx += gxb[t] * dx
+                        tyy += gyb[t] * dy
+                        tzz += gzb[t] * dz
+                        txy += gxb[t] * dy
+                        txz += gxb[t] * dz
+                        tyz += gyb[t] * dz
                     tensor[i, 0] += txx
                     tensor[i, 1] += tyy
                     tensor[i, 2] += tzz

@@ -75,6 +75,8 @@ class Pair:
         require(default_r_cut is None or default_r_cut > 0, f"{self.label}.default_r_cut",
                 default_r_cut, "must be > 0")
         self.nlist, self.mode, self.tail = nlist, mode, bool(tail)
+        if self.kind not in _kernels.NEWTON_KINDS and hasattr(nlist, "newton"):
+            nlist.newton = False  # the Newton kernel is Lennard-Jones only
         self.default_r_cut = None if default_r_cut is None else float(default_r_cut)
         self.params = TypePairDict(f"{self.label}.params")
         self.r_cut = TypePairDict(f"{self.label}.r_cut")
@@ -202,8 +204,8 @@ class Pair:
                 params, rc2, shift, forces, energy, virial, accumulate, tensor, nl.half)
             if nl.half.any():  # the pairs kept once, with Newton's third law
                 _kernels.half_pair_forces(
-                    x, box.lengths, typeid, radii, nl.start, nl.segment, nl.neigh, self.kind,
-                    params, rc2, shift, forces, energy, virial, tensor, nl.half,
+                    np.ascontiguousarray(x.T), box.lengths, typeid, nl.start, nl.segment,
+                    nl.neigh, self.kind, params, rc2, shift, forces, energy, virial, tensor,
                     nl.slab_start, nl.slab_members)
             return self.closest
         self.closest, self.closest_index = _kernels.pair_forces(

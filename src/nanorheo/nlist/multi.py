@@ -11,6 +11,21 @@ from nanorheo.core.errors import require
 from nanorheo.nlist import _kernels
 
 
+def slab_layers(layers: int) -> np.ndarray:
+    """The slab of each of ``layers`` >= 4 z layers for the Newton kernel's two colours: a
+    multiple of 4 slabs of whole layers, the layers left over given in turn to the first and
+    the second half of each colour's slabs, so that 2 threads (which take a colour's slabs in
+    two halves) get equal shares. A function of the layers only: the sums' order does not
+    depend on the thread count."""
+    count = 4 * (layers // 4)
+    half = count // 4
+    size = np.ones(count, dtype=np.int64)
+    order = [2 * (k + h) + c for c in (0, 1) for k in range(half) for h in (0, half)]
+    for s in order[:layers - count]:
+        size[s] += 1
+    return np.repeat(np.arange(count), size)
+
+
 class Multi:
     """Pairs closer than their type pair's cutoff + ``buffer``, each type binned in cells of its
     own size: a solvent atom's search visits small cells, a nanoparticle's search of the solvent
@@ -88,12 +103,12 @@ class Multi:
         offset = np.concatenate([[0], np.cumsum(ncell.prod(axis=1))]).astype(np.int64)
         # Newton's third law for the first point type with itself (the solvent), when its
         # grid has >= 4 z layers and a stencil that does not wrap onto itself
-        half_type, slabs = -1, 0
+        half_type, slabs = -1, np.zeros(0, dtype=np.int64)
         if self.newton:
             for a in range(t):
                 if species[a].radius == 0.0 and cut[a, a] > 0:
                     if ncell[a, 2] >= 4 and bool((2 * reach[a, a] + 1 < ncell[a]).all()):
-                        half_type, slabs = a, 2 * (int(ncell[a, 2]) // 2)
+                        half_type, slabs = a, slab_layers(int(ncell[a, 2]))
                     break
         self._tables_value = (cut * cut, ncell, offset, reach, half_type, slabs)
         self._tables_key = key
@@ -168,15 +183,15 @@ class Multi:
         self.half = np.zeros((t, t), dtype=np.bool_)
         self.slab_start = np.zeros(1, dtype=np.int64)
         self.slab_members = np.zeros(0, dtype=np.int64)
-        if half_type >= 0:  # slabs of whole z layers of that type's grid: an even count
+        if half_type >= 0:  # slabs of whole z layers of that type's grid (slab_layers)
             self.half[half_type, half_type] = True
             mine = np.flatnonzero(typeid == half_type)
             nz = ncell[half_type, 2]  # the binning's own expression: the same layers
             layer = np.clip((x[mine, 2] / box.Lz * nz).astype(np.int64), 0, nz - 1)
-            slab = layer * slabs // nz
+            slab = slabs[layer]
             members = np.argsort(slab, kind="stable")
             self.slab_start = np.searchsorted(slab[members],
-                                              np.arange(slabs + 1)).astype(np.int64)
+                                              np.arange(slabs[-1] + 2)).astype(np.int64)
             self.slab_members = mine[members].astype(np.int64)
         self._x0 = x.copy()
         self._box0 = box.lengths.copy()
