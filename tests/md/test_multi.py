@@ -33,8 +33,8 @@ def _mixture(seed=0):
 def test_multi_list_finds_each_type_pair_within_its_cutoff(buffer, newton):
     """Rows hold exactly the pairs within their type pair's cutoff + buffer, grouped by the
     neighbours' type as ``segment`` says, whatever the row capacity guessed first; with
-    ``newton`` the pairs of point particles are held once (in one of the two rows), the rest
-    in both."""
+    ``newton`` the pairs of point particles are held once (in one of the two rows), those of
+    a sphere and a point particle in the sphere's row alone, the rest in both."""
     box, x, typeid = _mixture()
     nl = nlist.Multi(buffer=buffer, newton=newton)
     nl._type_capacity = np.array([3, 3, 3])  # too small: the build must grow the rows
@@ -59,11 +59,13 @@ def test_multi_list_finds_each_type_pair_within_its_cutoff(buffer, newton):
             group = row[nl.segment[i, b]:nl.segment[i, b + 1]]
             assert (typeid[group] == b).all()
     point = np.array([sp.radius == 0.0 for sp in SPECIES])[typeid]
-    once = newton & point[:, None] & point[None, :]
+    once = newton & (point[:, None] | point[None, :])  # point pairs; sphere-point pairs
     assert nl.half.any() == newton
     assert np.array_equal(held[~once], within[~once].astype(np.int64))  # in both rows
     both = held + held.T
     assert np.array_equal(both[once], within[once].astype(np.int64))    # in exactly one
+    sphere_point = newton & ~point[:, None] & point[None, :]
+    assert np.array_equal(held[sphere_point], within[sphere_point].astype(np.int64))
 
 
 @pytest.mark.parametrize("tensor, newton", [(False, False), (True, False), (False, True),

@@ -402,3 +402,186 @@ def half_pair_forces(xt, L, typeid, start, segment, neigh, kind, params, rc2, sh
                     tensor[i, 3] += txy
                     tensor[i, 4] += txz
                     tensor[i, 5] += tyz
+
+
+
+@njit(cache=True, inline="always")
+def _owner_tensor(sums, g, xi, yi, zi, xt, L, neigh, lo, n, q0, pair_fx, pair_fy, pair_fz):
+    """The virial tensor of group g of :func:`owner_colloid_pairs` into ``sums[g, 5:11]``."""
+    hx, hy, hz = 0.5 * L[0], 0.5 * L[1], 0.5 * L[2]
+    txx = 0.0
+    tyy = 0.0
+    tzz = 0.0
+    txy = 0.0
+    txz = 0.0
+    tyz = 0.0
+    for t in range(n):
+        j = neigh[lo + t]
+        dx = _image(xi - xt[0, j], L[0], hx)
+        dy = _image(yi - xt[1, j], L[1], hy)
+        dz = _image(zi - xt[2, j], L[2], hz)
+        txx += pair_fx[q0 + t] * dx
+        tyy += pair_fy[q0 + t] * dy
+        tzz += pair_fz[q0 + t] * dz
+        txy += pair_fx[q0 + t] * dy
+        txz += pair_fx[q0 + t] * dz
+        tyz += pair_fy[q0 + t] * dz
+    sums[g, 5] = txx
+    sums[g, 6] = tyy
+    sums[g, 7] = tzz
+    sums[g, 8] = txy
+    sums[g, 9] = txz
+    sums[g, 10] = tyz
+
+
+@njit(parallel=True, cache=True, fastmath=VECTOR_MATH)
+def owner_colloid_pairs(xt, L, typeid, type_radius, start, segment, neigh, params, rc2, shift,
+                        groups, first, pair_fx, pair_fy, pair_fz, sums, with_tensor):
+    """The pair forces of the sphere-point groups that the list keeps once in the spheres'
+    rows (``groups`` (G, 2): the sphere i and the point type b of each, in row order; group
+    g's pairs at ``first[g]:first[g + 1]`` of ``pair_f*``) for LAMMPS ``colloid`` between a
+    sphere of radius a and an LJ particle (:func:`nanorheo.force.formulas.colloid_solvent`
+    written in 1/(a^2 - r^2), no square root), branch-free and vectorised. ``sums`` (G, 12):
+    each group's force (3), energy, xz virial, tensor (6, with ``with_tensor``) and smallest
+    r^2 within the cutoff, for :func:`owner_apply`."""
+    Lx, Ly, Lz = L[0], L[1], L[2]
+    hx, hy, hz = 0.5 * Lx, 0.5 * Ly, 0.5 * Lz
+    xs, ys, zs = xt[0], xt[1], xt[2]
+    for g in prange(groups.shape[0]):
+        i, b = groups[g, 0], groups[g, 1]
+        ti = typeid[i]
+        a2 = type_radius[ti] * type_radius[ti]
+        sigma3 = params[ti, b, 1] ** 3
+        c = 2.0 * a2 * type_radius[ti] * sigma3 * params[ti, b, 0] / 9.0
+        cs = c * sigma3 * sigma3 / 15.0
+        cut2 = rc2[ti, b]
+        sh = shift[ti, b]
+        lo = start[i] + segment[i, b]
+        n = segment[i, b + 1] - segment[i, b]
+        q0 = first[g]
+        xi, yi, zi = xs[i], ys[i], zs[i]
+        fx = 0.0
+        fy = 0.0
+        fz = 0.0
+        e = 0.0
+        w = 0.0
+        near = np.inf
+        for t in range(n):
+            j = neigh[lo + t]
+            dx = _image(xi - xs[j], Lx, hx)
+            dy = _image(yi - ys[j], Ly, hy)
+            dz = _image(zi - zs[j], Lz, hz)
+            r2 = dx * dx + dy * dy + dz * dz
+            inside = 1.0 if r2 < cut2 else 0.0
+            near = min(near, r2 if r2 < cut2 else np.inf)
+            iw = 1.0 / (a2 - r2)
+            iw3 = iw * iw * iw
+            iw9 = iw3 * iw3 * iw3
+            num = 5.0 * a2 * a2 * a2 + 45.0 * a2 * a2 * r2 + 63.0 * a2 * r2 * r2 \
+                + 15.0 * r2 * r2 * r2
+            dnum = 90.0 * a2 * a2 + 252.0 * a2 * r2 + 90.0 * r2 * r2  # d num / dr / r
+            e += inside * (c * iw3 - cs * num * iw9 - sh)
+            gr = inside * (cs * (dnum * iw9 + 18.0 * num * iw9 * iw) - 6.0 * c * iw3 * iw)
+            gx, gy, gz = gr * dx, gr * dy, gr * dz
+            pair_fx[q0 + t] = gx
+            pair_fy[q0 + t] = gy
+            pair_fz[q0 + t] = gz
+            fx += gx
+            fy += gy
+            fz += gz
+            w += gx * dz
+        sums[g, 0] = fx
+        sums[g, 1] = fy
+        sums[g, 2] = fz
+        sums[g, 3] = e
+        sums[g, 4] = w
+        sums[g, 11] = near
+        if with_tensor:
+            _owner_tensor(sums, g, xi, yi, zi, xt, L, neigh, lo, n, q0, pair_fx, pair_fy,
+                          pair_fz)
+
+
+@njit(parallel=True, cache=True)
+def owner_generic_pairs(xt, L, typeid, type_radius, start, segment, neigh, kind, params, rc2,
+                        shift, groups, first, pair_fx, pair_fy, pair_fz, sums, with_tensor):
+    """:func:`owner_colloid_pairs` for any form of :func:`pair_energy` (one pair at a time)."""
+    Lx, Ly, Lz = L[0], L[1], L[2]
+    for g in prange(groups.shape[0]):
+        i, b = groups[g, 0], groups[g, 1]
+        ti = typeid[i]
+        ai, ab = type_radius[ti], type_radius[b]
+        p = params[ti, b]
+        cut2 = rc2[ti, b]
+        sh = shift[ti, b]
+        lo = start[i] + segment[i, b]
+        n = segment[i, b + 1] - segment[i, b]
+        q0 = first[g]
+        xi, yi, zi = xt[0, i], xt[1, i], xt[2, i]
+        fx = 0.0
+        fy = 0.0
+        fz = 0.0
+        e = 0.0
+        w = 0.0
+        near = np.inf
+        for t in range(n):
+            j = neigh[lo + t]
+            dx = nearest_image(xi - xt[0, j], Lx, 0.5 * Lx)
+            dy = nearest_image(yi - xt[1, j], Ly, 0.5 * Ly)
+            dz = nearest_image(zi - xt[2, j], Lz, 0.5 * Lz)
+            r2 = dx * dx + dy * dy + dz * dz
+            g_r = 0.0
+            if r2 < cut2:
+                near = min(near, r2)
+                r = math.sqrt(r2)
+                u, du = pair_energy(kind, r, ai, ab, p)
+                g_r = -du / r
+                e += u - sh
+            gx, gy, gz = g_r * dx, g_r * dy, g_r * dz
+            pair_fx[q0 + t] = gx
+            pair_fy[q0 + t] = gy
+            pair_fz[q0 + t] = gz
+            fx += gx
+            fy += gy
+            fz += gz
+            w += gx * dz
+        sums[g, 0] = fx
+        sums[g, 1] = fy
+        sums[g, 2] = fz
+        sums[g, 3] = e
+        sums[g, 4] = w
+        sums[g, 11] = near
+        if with_tensor:
+            _owner_tensor(sums, g, xi, yi, zi, xt, L, neigh, lo, n, q0, pair_fx, pair_fy,
+                          pair_fz)
+
+
+@njit(cache=True)
+def owner_apply(typeid, type_radius, start, segment, neigh, groups, first, pair_fx, pair_fy,
+                pair_fz, sums, forces, energy, virial, tensor):
+    """Apply the groups of :func:`owner_colloid_pairs`: each pair's force to both particles
+    (Newton's third law), the group's energy, virial and tensor to its sphere, in group and
+    list order (one thread: the same sums for any thread count). Returns (smallest r /
+    (a_i + a_j), its sphere) as :func:`typed_pair_forces`."""
+    with_tensor = tensor.shape[0] > 0
+    closest, which = np.inf, -1
+    for g in range(groups.shape[0]):
+        i, b = groups[g, 0], groups[g, 1]
+        lo = start[i] + segment[i, b]
+        q0 = first[g]
+        for t in range(first[g + 1] - q0):
+            j = neigh[lo + t]
+            forces[j, 0] -= pair_fx[q0 + t]
+            forces[j, 1] -= pair_fy[q0 + t]
+            forces[j, 2] -= pair_fz[q0 + t]
+        forces[i, 0] += sums[g, 0]
+        forces[i, 1] += sums[g, 1]
+        forces[i, 2] += sums[g, 2]
+        energy[i] += sums[g, 3]
+        virial[i] += sums[g, 4]
+        if with_tensor:
+            for c6 in range(6):
+                tensor[i, c6] += sums[g, 5 + c6]
+        ratio = math.sqrt(sums[g, 11]) / (type_radius[typeid[i]] + type_radius[b])
+        if ratio < closest:
+            closest, which = ratio, i
+    return closest, which

@@ -202,11 +202,29 @@ class Pair:
             self.closest, self.closest_index = _kernels.typed_pair_forces(
                 x, box.lengths, typeid, radii, nl.start, nl.segment, nl.neigh, self.kind,
                 params, rc2, shift, forces, energy, virial, accumulate, tensor, nl.half)
-            if nl.half.any():  # the pairs kept once, with Newton's third law
+            xt = np.ascontiguousarray(x.T)  # by coordinate, for the vectorised kernels
+            if len(nl.slab_members):  # the point pairs kept once, with Newton's third law
                 _kernels.half_pair_forces(
-                    np.ascontiguousarray(x.T), box.lengths, typeid, nl.start, nl.segment,
+                    xt, box.lengths, typeid, nl.start, nl.segment,
                     nl.neigh, self.kind, params, rc2, shift, forces, energy, virial, tensor,
                     nl.slab_start, nl.slab_members)
+            if len(nl.owner_groups):  # the sphere-point pairs kept once, in the spheres' rows
+                pairs = nl.owner_first[-1]
+                pair_f = np.empty((3, pairs))
+                sums = np.zeros((len(nl.owner_groups), 12))
+                common = (xt, box.lengths, typeid, radii, nl.start, nl.segment, nl.neigh)
+                tail = (nl.owner_groups, nl.owner_first, pair_f[0], pair_f[1], pair_f[2], sums,
+                        tensor.shape[0] > 0)
+                if self.kind == _kernels.KIND_COLLOID:
+                    _kernels.owner_colloid_pairs(*common, params, rc2, shift, *tail)
+                else:
+                    _kernels.owner_generic_pairs(*common, self.kind, params, rc2, shift, *tail)
+                closest, which = _kernels.owner_apply(
+                    typeid, radii, nl.start, nl.segment, nl.neigh, nl.owner_groups,
+                    nl.owner_first, pair_f[0], pair_f[1], pair_f[2], sums, forces, energy,
+                    virial, tensor)
+                if closest < self.closest:
+                    self.closest, self.closest_index = closest, which
             return self.closest
         self.closest, self.closest_index = _kernels.pair_forces(
             x, box.lengths, typeid, radius, self.nlist.start, self.nlist.neigh, self.kind,

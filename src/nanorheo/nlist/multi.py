@@ -50,9 +50,15 @@ class Multi:
         require(isinstance(subdivide, int) and 1 <= subdivide <= 4, "nlist.subdivide",
                 subdivide, "must be an integer in 1..4")
         self.buffer, self.subdivide, self.newton = float(buffer), subdivide, bool(newton)
-        #: (T, T): the type pairs kept once (point particles, ``newton``); (slabs + 1,) starts
-        #: of ``slab_members`` (each slab's particles in index order); set by a build
+        #: (T, T): the type pairs kept once (``newton``: point particles with themselves, in
+        #: the slabs; spheres with point particles, in the rows of the spheres, ``owner[a, b]``
+        #: for a sphere type a; ``owner_groups`` (G, 2) each sphere i and point type b in row
+        #: order, their pairs' offsets ``owner_first`` (G + 1,) into a pair buffer); (slabs + 1,)
+        #: starts of ``slab_members`` (each slab's particles in index order); set by a build
         self.half = np.zeros((0, 0), dtype=np.bool_)
+        self.owner = np.zeros((0, 0), dtype=np.bool_)
+        self.owner_groups = np.zeros((0, 2), dtype=np.int64)
+        self.owner_first = np.zeros(1, dtype=np.int64)
         self.slab_start = np.zeros(1, dtype=np.int64)
         self.slab_members = np.zeros(0, dtype=np.int64)
         self._type_capacity = None
@@ -110,7 +116,15 @@ class Multi:
                     if ncell[a, 2] >= 4 and bool((2 * reach[a, a] + 1 < ncell[a]).all()):
                         half_type, slabs = a, slab_layers(int(ncell[a, 2]))
                     break
-        self._tables_value = (cut * cut, ncell, offset, reach, half_type, slabs)
+        # and for the pairs of a sphere with point particles: in the sphere's row alone
+        owner = np.zeros((t, t), dtype=np.bool_)
+        if self.newton:
+            for a, sa in enumerate(species):
+                for b, sb in enumerate(species):
+                    owner[a, b] = sa.radius > 0.0 and sb.radius == 0.0 and cut[a, b] > 0
+        search = cut * cut
+        search[owner.T] = 0.0  # the point particle's row leaves the pair to the sphere's
+        self._tables_value = (search, ncell, offset, reach, half_type, slabs, owner)
         self._tables_key = key
         return self._tables_value
 
@@ -153,7 +167,7 @@ class Multi:
         return True
 
     def _build(self, x, box, typeid, tables) -> None:
-        rc2, ncell, offset, reach, half_type, slabs = tables
+        rc2, ncell, offset, reach, half_type, slabs, owner = tables
         typeid = np.ascontiguousarray(typeid, dtype=np.int32)
         order, cstart = _kernels.bin_collections(x, box.lengths, typeid.astype(np.int64), ncell,
                                                  offset)
@@ -180,7 +194,17 @@ class Multi:
         _kernels.compact_rows(rows, first, counts, start, neigh)
         self.start, self.neigh, self.segment = start, neigh, segment  # contiguous: faster sums
         t = len(ncell)
-        self.half = np.zeros((t, t), dtype=np.bool_)
+        self.half = owner | owner.T
+        self.owner = owner
+        rows = np.flatnonzero(owner.any(axis=1)[typeid])
+        types = np.flatnonzero(owner.any(axis=0))
+        mine = owner[typeid[rows][:, None], types[None, :]]
+        self.owner_groups = np.stack([np.repeat(rows, mine.sum(axis=1)),
+                                      np.tile(types, len(rows))[mine.ravel()]],
+                                     axis=1).astype(np.int64)
+        size = segment[self.owner_groups[:, 0], self.owner_groups[:, 1] + 1] - \
+            segment[self.owner_groups[:, 0], self.owner_groups[:, 1]]
+        self.owner_first = np.concatenate([[0], np.cumsum(size)]).astype(np.int64)
         self.slab_start = np.zeros(1, dtype=np.int64)
         self.slab_members = np.zeros(0, dtype=np.int64)
         if half_type >= 0:  # slabs of whole z layers of that type's grid (slab_layers)
