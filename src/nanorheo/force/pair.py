@@ -199,9 +199,15 @@ class Pair:
         if hasattr(self.nlist, "segment") and windows is None and not box.sheared:
             nl = self.nlist
             radii = np.array([s.radius for s in species])
-            self.closest, self.closest_index = _kernels.typed_pair_forces(
-                x, box.lengths, typeid, radii, nl.start, nl.segment, nl.neigh, self.kind,
-                params, rc2, shift, forces, energy, virial, accumulate, tensor, nl.half)
+            if ((rc2 > 0) & ~nl.half).any():  # type pairs kept in both rows
+                self.closest, self.closest_index = _kernels.typed_pair_forces(
+                    x, box.lengths, typeid, radii, nl.start, nl.segment, nl.neigh, self.kind,
+                    params, rc2, shift, forces, energy, virial, accumulate, tensor, nl.half)
+            else:
+                self.closest, self.closest_index = np.inf, -1
+                if not accumulate:
+                    for a in (forces, energy, virial, tensor):
+                        a.fill(0.0)
             xt = np.ascontiguousarray(x.T)  # by coordinate, for the vectorised kernels
             if len(nl.slab_members):  # the point pairs kept once, with Newton's third law
                 _kernels.half_pair_forces(

@@ -37,3 +37,20 @@ def ornstein_uhlenbeck(key, idx, ids, v, m, c1, kT):
         s = c2 * math.sqrt(kT / m[k])
         for c in range(3):
             v[i, c] = c1 * v[i, c] + s * rng.normal(key, ids[i], c)
+
+
+@njit(parallel=True, cache=True)
+def kick_all(v, f, h, inv_m):
+    """v += (h f) / m for every particle, in place (``inv_m`` (N,) = 1/m; the rounding of the
+    numpy expression ``v += h * f * inv_m[:, None]``, without its temporaries)."""
+    for i in prange(v.shape[0]):
+        for d in range(3):
+            v[i, d] += h * f[i, d] * inv_m[i]
+
+
+@njit(parallel=True, cache=True)
+def drift_all(x, v, h):
+    """x += h v for every particle, in place."""
+    for i in prange(x.shape[0]):
+        for d in range(3):
+            x[i, d] += h * v[i, d]

@@ -43,7 +43,7 @@ class Method:
         every = isinstance(sel, slice)
         m = state.masses if every else state.masses[sel]
         self._m = np.ascontiguousarray(m)
-        self._inv_m = 1.0 / m[:, None]
+        self._inv_m = np.ascontiguousarray(1.0 / m[:, None])
         self._index = np.arange(state.N) if every else np.asarray(sel, dtype=np.int64)
         n = len(self._index)
         self.dof = max(3 * n - (3 if every and self.conserves_momentum else 0), 1)
@@ -52,7 +52,7 @@ class Method:
         """v += h F / m."""
         sel = self._select
         if isinstance(sel, slice):  # all particles: in place, no copies
-            state.velocities += h * forces * self._inv_m
+            _kernels.kick_all(state.velocities, forces, h, self._inv_m[:, 0])
         else:
             state.velocities[sel] += h * forces[sel] * self._inv_m
 
@@ -60,7 +60,7 @@ class Method:
         """x += h v."""
         sel = self._select
         if isinstance(sel, slice):
-            state.positions += h * state.velocities
+            _kernels.drift_all(state.positions, state.velocities, h)
         else:
             state.positions[sel] += h * state.velocities[sel]
 
