@@ -299,9 +299,11 @@ def _image(d, length, half):
     return d - length if d > half else (d + length if d < -half else d)
 
 
-#: the pair kinds :func:`half_pair_forces` evaluates (Lennard-Jones between point particles);
-#: a list keeps the pairs of other kinds in both rows
+#: the pair kinds :func:`half_pair_forces` evaluates (Lennard-Jones between point particles)
+#: and the kind :func:`owner_colloid_pairs` evaluates (a sphere with a point particle); a list
+#: keeps the pairs of other kinds in both rows
 NEWTON_KINDS = (KIND_LJ, KIND_COLLOID)
+OWNER_KIND = KIND_COLLOID
 
 
 @njit(parallel=True, cache=True, fastmath=VECTOR_MATH)
@@ -379,35 +381,16 @@ def half_pair_forces(xt, L, typeid, start, segment, neigh, kind, params, rc2, sh
                 energy[i] += e
                 virial[i] += w
                 if with_tensor:  # the pair vectors again: a fourth buffer costs more
-                    txx = 0.0
-                    tyy = 0.0
-                    tzz = 0.0
-                    txy = 0.0
-                    txz = 0.0
-                    tyz = 0.0
-                    for t in range(n):
-                        j = neigh[lo + t]
-                        dx = _image(xi - xs[j], Lx, hx)
-                        dy = _image(yi - ys[j], Ly, hy)
-                        dz = _image(zi - zs[j], Lz, hz)
-                        txx += gxb[t] * dx
-                        tyy += gyb[t] * dy
-                        tzz += gzb[t] * dz
-                        txy += gxb[t] * dy
-                        txz += gxb[t] * dz
-                        tyz += gyb[t] * dz
-                    tensor[i, 0] += txx
-                    tensor[i, 1] += tyy
-                    tensor[i, 2] += tzz
-                    tensor[i, 3] += txy
-                    tensor[i, 4] += txz
-                    tensor[i, 5] += tyz
+                    tr = _row_tensor(xi, yi, zi, xt, L, neigh, lo, n, gxb, gyb, gzb, 0)
+                    for c6 in range(6):
+                        tensor[i, c6] += tr[c6]
 
 
 
 @njit(cache=True, inline="always")
-def _owner_tensor(sums, g, xi, yi, zi, xt, L, neigh, lo, n, q0, pair_fx, pair_fy, pair_fz):
-    """The virial tensor of group g of :func:`owner_colloid_pairs` into ``sums[g, 5:11]``."""
+def _row_tensor(xi, yi, zi, xt, L, neigh, lo, n, gx, gy, gz, q0):
+    """The virial tensor (xx, yy, zz, xy, xz, yz) of a row whose pair forces are
+    ``g*[q0:q0 + n]`` for the neighbours ``neigh[lo:lo + n]`` (the pair vectors recomputed)."""
     hx, hy, hz = 0.5 * L[0], 0.5 * L[1], 0.5 * L[2]
     txx = 0.0
     tyy = 0.0
@@ -420,18 +403,33 @@ def _owner_tensor(sums, g, xi, yi, zi, xt, L, neigh, lo, n, q0, pair_fx, pair_fy
         dx = _image(xi - xt[0, j], L[0], hx)
         dy = _image(yi - xt[1, j], L[1], hy)
         dz = _image(zi - xt[2, j], L[2], hz)
-        txx += pair_fx[q0 + t] * dx
-        tyy += pair_fy[q0 + t] * dy
-        tzz += pair_fz[q0 + t] * dz
-        txy += pair_fx[q0 + t] * dy
-        txz += pair_fx[q0 + t] * dz
-        tyz += pair_fy[q0 + t] * dz
-    sums[g, 5] = txx
-    sums[g, 6] = tyy
-    sums[g, 7] = tzz
-    sums[g, 8] = txy
-    sums[g, 9] = txz
-    sums[g, 10] = tyz
+        txx += gx[q0 + t] * dx
+        tyy += gy[q0 + t] * dy
+        tzz += gz[q0 + t] * dz
+        txy += gx[q0 + t] * dy
+        txz += gx[q0 + t] * dz
+        tyz += gy[q0 + t] * dz
+    return txx, tyy, tzz, txy, txz, tyz
+
+
+@njit(cache=True, inline="always")
+def _owner_group(groups, g, typeid, start, segment, first):
+    """(sphere i, point type b, i's type, first list entry, pairs, first buffer entry) of
+    group g of :func:`owner_colloid_pairs`."""
+    i, b = groups[g, 0], groups[g, 1]
+    return (i, b, typeid[i], start[i] + segment[i, b], segment[i, b + 1] - segment[i, b],
+            first[g])
+
+
+@njit(cache=True, inline="always")
+def _owner_store(sums, g, fx, fy, fz, e, w, near):
+    """A group's sums into ``sums[g]`` (:func:`owner_colloid_pairs`)."""
+    sums[g, 0] = fx
+    sums[g, 1] = fy
+    sums[g, 2] = fz
+    sums[g, 3] = e
+    sums[g, 4] = w
+    sums[g, 11] = near
 
 
 @njit(parallel=True, cache=True, fastmath=VECTOR_MATH)
@@ -448,17 +446,13 @@ def owner_colloid_pairs(xt, L, typeid, type_radius, start, segment, neigh, param
     hx, hy, hz = 0.5 * Lx, 0.5 * Ly, 0.5 * Lz
     xs, ys, zs = xt[0], xt[1], xt[2]
     for g in prange(groups.shape[0]):
-        i, b = groups[g, 0], groups[g, 1]
-        ti = typeid[i]
+        i, b, ti, lo, n, q0 = _owner_group(groups, g, typeid, start, segment, first)
         a2 = type_radius[ti] * type_radius[ti]
         sigma3 = params[ti, b, 1] ** 3
         c = 2.0 * a2 * type_radius[ti] * sigma3 * params[ti, b, 0] / 9.0
         cs = c * sigma3 * sigma3 / 15.0
         cut2 = rc2[ti, b]
         sh = shift[ti, b]
-        lo = start[i] + segment[i, b]
-        n = segment[i, b + 1] - segment[i, b]
-        q0 = first[g]
         xi, yi, zi = xs[i], ys[i], zs[i]
         fx = 0.0
         fy = 0.0
@@ -490,69 +484,11 @@ def owner_colloid_pairs(xt, L, typeid, type_radius, start, segment, neigh, param
             fy += gy
             fz += gz
             w += gx * dz
-        sums[g, 0] = fx
-        sums[g, 1] = fy
-        sums[g, 2] = fz
-        sums[g, 3] = e
-        sums[g, 4] = w
-        sums[g, 11] = near
+        _owner_store(sums, g, fx, fy, fz, e, w, near)
         if with_tensor:
-            _owner_tensor(sums, g, xi, yi, zi, xt, L, neigh, lo, n, q0, pair_fx, pair_fy,
-                          pair_fz)
-
-
-@njit(parallel=True, cache=True)
-def owner_generic_pairs(xt, L, typeid, type_radius, start, segment, neigh, kind, params, rc2,
-                        shift, groups, first, pair_fx, pair_fy, pair_fz, sums, with_tensor):
-    """:func:`owner_colloid_pairs` for any form of :func:`pair_energy` (one pair at a time)."""
-    Lx, Ly, Lz = L[0], L[1], L[2]
-    for g in prange(groups.shape[0]):
-        i, b = groups[g, 0], groups[g, 1]
-        ti = typeid[i]
-        ai, ab = type_radius[ti], type_radius[b]
-        p = params[ti, b]
-        cut2 = rc2[ti, b]
-        sh = shift[ti, b]
-        lo = start[i] + segment[i, b]
-        n = segment[i, b + 1] - segment[i, b]
-        q0 = first[g]
-        xi, yi, zi = xt[0, i], xt[1, i], xt[2, i]
-        fx = 0.0
-        fy = 0.0
-        fz = 0.0
-        e = 0.0
-        w = 0.0
-        near = np.inf
-        for t in range(n):
-            j = neigh[lo + t]
-            dx = nearest_image(xi - xt[0, j], Lx, 0.5 * Lx)
-            dy = nearest_image(yi - xt[1, j], Ly, 0.5 * Ly)
-            dz = nearest_image(zi - xt[2, j], Lz, 0.5 * Lz)
-            r2 = dx * dx + dy * dy + dz * dz
-            g_r = 0.0
-            if r2 < cut2:
-                near = min(near, r2)
-                r = math.sqrt(r2)
-                u, du = pair_energy(kind, r, ai, ab, p)
-                g_r = -du / r
-                e += u - sh
-            gx, gy, gz = g_r * dx, g_r * dy, g_r * dz
-            pair_fx[q0 + t] = gx
-            pair_fy[q0 + t] = gy
-            pair_fz[q0 + t] = gz
-            fx += gx
-            fy += gy
-            fz += gz
-            w += gx * dz
-        sums[g, 0] = fx
-        sums[g, 1] = fy
-        sums[g, 2] = fz
-        sums[g, 3] = e
-        sums[g, 4] = w
-        sums[g, 11] = near
-        if with_tensor:
-            _owner_tensor(sums, g, xi, yi, zi, xt, L, neigh, lo, n, q0, pair_fx, pair_fy,
-                          pair_fz)
+            tr = _row_tensor(xi, yi, zi, xt, L, neigh, lo, n, pair_fx, pair_fy, pair_fz, q0)
+            for c6 in range(6):
+                sums[g, 5 + c6] = tr[c6]
 
 
 @njit(cache=True)

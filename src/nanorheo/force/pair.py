@@ -75,8 +75,9 @@ class Pair:
         require(default_r_cut is None or default_r_cut > 0, f"{self.label}.default_r_cut",
                 default_r_cut, "must be > 0")
         self.nlist, self.mode, self.tail = nlist, mode, bool(tail)
-        if self.kind not in _kernels.NEWTON_KINDS and hasattr(nlist, "newton"):
-            nlist.newton = False  # the Newton kernel is Lennard-Jones only
+        if hasattr(nlist, "newton"):  # the Newton kernels' forms only
+            nlist.newton = nlist.newton and self.kind in _kernels.NEWTON_KINDS
+            nlist.sphere_rows = nlist.sphere_rows and self.kind == _kernels.OWNER_KIND
         self.default_r_cut = None if default_r_cut is None else float(default_r_cut)
         self.params = TypePairDict(f"{self.label}.params")
         self.r_cut = TypePairDict(f"{self.label}.r_cut")
@@ -218,13 +219,10 @@ class Pair:
                 pairs = nl.owner_first[-1]
                 pair_f = np.empty((3, pairs))
                 sums = np.zeros((len(nl.owner_groups), 12))
-                common = (xt, box.lengths, typeid, radii, nl.start, nl.segment, nl.neigh)
-                tail = (nl.owner_groups, nl.owner_first, pair_f[0], pair_f[1], pair_f[2], sums,
-                        tensor.shape[0] > 0)
-                if self.kind == _kernels.KIND_COLLOID:
-                    _kernels.owner_colloid_pairs(*common, params, rc2, shift, *tail)
-                else:
-                    _kernels.owner_generic_pairs(*common, self.kind, params, rc2, shift, *tail)
+                _kernels.owner_colloid_pairs(
+                    xt, box.lengths, typeid, radii, nl.start, nl.segment, nl.neigh, params, rc2,
+                    shift, nl.owner_groups, nl.owner_first, pair_f[0], pair_f[1], pair_f[2],
+                    sums, tensor.shape[0] > 0)
                 closest, which = _kernels.owner_apply(
                     typeid, radii, nl.start, nl.segment, nl.neigh, nl.owner_groups,
                     nl.owner_first, pair_f[0], pair_f[1], pair_f[2], sums, forces, energy,

@@ -50,6 +50,9 @@ class Multi:
         require(isinstance(subdivide, int) and 1 <= subdivide <= 4, "nlist.subdivide",
                 subdivide, "must be an integer in 1..4")
         self.buffer, self.subdivide, self.newton = float(buffer), subdivide, bool(newton)
+        #: with ``newton``, a sphere's pairs with point particles in the sphere's row alone
+        #: (the pair force's kind decides: :data:`nanorheo.force._kernels.OWNER_KIND`)
+        self.sphere_rows = True
         #: (T, T): the type pairs kept once (``newton``: point particles with themselves, in
         #: the slabs; spheres with point particles, in the rows of the spheres, ``owner[a, b]``
         #: for a sphere type a; ``owner_groups`` (G, 2) each sphere i and point type b in row
@@ -118,7 +121,7 @@ class Multi:
                     break
         # and for the pairs of a sphere with point particles: in the sphere's row alone
         owner = np.zeros((t, t), dtype=np.bool_)
-        if self.newton:
+        if self.newton and self.sphere_rows:
             for a, sa in enumerate(species):
                 for b, sb in enumerate(species):
                     owner[a, b] = sa.radius > 0.0 and sb.radius == 0.0 and cut[a, b] > 0
@@ -168,6 +171,7 @@ class Multi:
 
     def _build(self, x, box, typeid, tables) -> None:
         rc2, ncell, offset, reach, half_type, slabs, owner = tables
+        self.neigh = self._x0 = None  # the old list's memory back before the search's rows
         typeid = np.ascontiguousarray(typeid, dtype=np.int32)
         order, cstart = _kernels.bin_collections(x, box.lengths, typeid.astype(np.int64), ncell,
                                                  offset)
