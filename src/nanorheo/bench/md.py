@@ -59,7 +59,9 @@ def colloid_simulation(seed: int = 1) -> Simulation:
 def md(problem: str = "lj", steps: int = 200, threads: int | None = None, repeats: int = 3,
        cells: int = 20, lammps: bool = True) -> dict:
     """Atom-steps per second of ``problem`` (median of ``repeats`` timed runs after a warm-up),
-    and LAMMPS' fastest setting on as many cores beside it."""
+    and LAMMPS' fastest setting on as many cores beside it; for the melt also that setting with
+    the input's list rule checked (its dangerous builds: pairs missed) and with the exact rule
+    (a rebuild when a particle moved half the skin, checked every step: ours)."""
     require(problem in PROBLEMS, "--problem", problem, f"must be one of {list(PROBLEMS)}")
     require(int(steps) >= 1, "--steps", steps, "must be an integer >= 1")
     require(int(repeats) >= 1, "--repeats", repeats, "must be an integer >= 1")
@@ -89,10 +91,21 @@ def _lammps_side(problem, cores, steps, repeats, cells, ours) -> dict:
     if not lammps_available():
         return {"lammps": "not installed (pip install lammps mpich)"}
     skins = ref.NP_SKINS if problem == "colloid" else (None,)
-    runs = [ref.benchmark(problem, s, steps, repeats, cells, skin)
+    runs = [(s, ref.benchmark(problem, s, steps, repeats, cells, skin))
             for s in ref.settings_for(cores) for skin in skins]
-    best = max(runs, key=lambda r: r["atom_steps_per_s"])
-    return {"lammps_atom_steps_per_s": best["atom_steps_per_s"],
+    fastest, best = max(runs, key=lambda run: run[1]["atom_steps_per_s"])
+    runs = [r for _, r in runs]
+    exact = {}
+    if problem == "lj":  # the input's list rule with LAMMPS' check, and the exact rule (ours)
+        shipped = ref.benchmark(problem, fastest, steps, repeats, cells,
+                                rebuild=(ref.LJ_EVERY, True))
+        checked = ref.benchmark(problem, fastest, steps, repeats, cells, rebuild=(1, True))
+        exact = {"lammps_input_dangerous_builds": shipped["dangerous_builds"],
+                 "lammps_input_builds": shipped["builds"],
+                 "lammps_exact_atom_steps_per_s": checked["atom_steps_per_s"],
+                 "lammps_exact_builds": checked["builds"],
+                 "ratio_vs_lammps_exact": ours / checked["atom_steps_per_s"]}
+    return {**exact, "lammps_atom_steps_per_s": best["atom_steps_per_s"],
             "lammps_best_setting": best["setting"],
             "lammps_settings": {r["setting"]: r["atom_steps_per_s"] for r in runs},
             "lammps_memory_mib_per_rank": best["memory_mib_per_rank"],

@@ -24,6 +24,8 @@ from nanorheo.backends.lammps.process import _kill_group, _launch_prefix, lammps
 _LOOP = re.compile(r"Loop time of ([0-9.eE+-]+) on (\d+) procs for (\d+) steps with (\d+) atoms")
 _MEMORY = re.compile(r"Per MPI rank memory allocation \(min/avg/max\) = "
                      r"([0-9.]+) \| ([0-9.]+) \| ([0-9.]+) Mbytes")
+_BUILDS = re.compile(r"Neighbor list builds = (\d+)")
+_DANGEROUS = re.compile(r"Dangerous builds = (\d+)")
 
 #: the LJ melt (LAMMPS bench/in.lj): fcc at rho* = 0.8442, lj/cut 2.5, skin 0.3, NVE from T 3
 LJ_DENSITY, LJ_CUT, LJ_SKIN, LJ_T0, LJ_EVERY = 0.8442, 2.5, 0.3, 3.0, 20
@@ -76,13 +78,16 @@ def _repeat_block(steps: int, warmup: int, repeats: int) -> list[str]:
     return [f"run {warmup}"] + [f"run {steps}"] * repeats
 
 
-def lj_commands(cells: int, steps: int, warmup: int = 50, repeats: int = 3) -> list[str]:
-    """The LJ melt of ``4 cells^3`` atoms (the shared ``in.lj``)."""
+def lj_commands(cells: int, steps: int, warmup: int = 50, repeats: int = 3,
+                every: int = LJ_EVERY, check: bool = False) -> list[str]:
+    """The LJ melt of ``4 cells^3`` atoms (the shared ``in.lj``: a list rebuilt ``every`` 20
+    steps without a ``check``; every 1 with the check is the exact rule, ours)."""
     return ["units lj", "atom_style atomic", f"lattice fcc {LJ_DENSITY}",
             f"region box block 0 {cells} 0 {cells} 0 {cells}", "create_box 1 box",
             "create_atoms 1 box", "mass 1 1.0", f"velocity all create {LJ_T0} 87287 loop geom",
             f"pair_style lj/cut {LJ_CUT}", f"pair_coeff 1 1 1.0 1.0 {LJ_CUT}",
-            f"neighbor {LJ_SKIN} bin", f"neigh_modify delay 0 every {LJ_EVERY} check no",
+            f"neighbor {LJ_SKIN} bin",
+            f"neigh_modify delay 0 every {every} check {'yes' if check else 'no'}",
             "fix 1 all nve", "thermo 100", *_repeat_block(steps, warmup, repeats)]
 
 
@@ -168,7 +173,11 @@ def timed_rates(log: str) -> dict:
         raise RuntimeError("LAMMPS log has no timed runs")
     rates = [n * s / t for t, _, s, n in loops[1:]]
     memory = [float(m[2]) for m in _MEMORY.findall(log)]
+    builds = [int(b) for b in _BUILDS.findall(log)]
+    dangerous = [int(b) for b in _DANGEROUS.findall(log)]
     return {"atom_steps_per_s": statistics.median(rates), "all_atom_steps_per_s": rates,
+            "builds": builds[-1] if builds else None,
+            "dangerous_builds": dangerous[-1] if dangerous else None,
             "atoms": loops[-1][3], "memory_mib_per_rank": max(memory) if memory else None,
             "ranks": loops[-1][1]}
 
@@ -191,13 +200,15 @@ NP_SKINS = (NP_SKIN, 0.6)
 
 
 def benchmark(problem: str, setting: Setting, steps: int, repeats: int = 3,
-              cells: int = 20, skin: float | None = None) -> dict:
+              cells: int = 20, skin: float | None = None, rebuild: tuple | None = None) -> dict:
     """Time ``problem`` ("lj": the melt of 4 cells^3 atoms; "colloid": the nanoparticle
     system, at ``skin`` or its input's) at ``setting``; the rate and memory of
-    :func:`timed_rates`."""
+    :func:`timed_rates`; ``rebuild`` (every, check): the melt's list rule instead of the
+    input's."""
     with tempfile.TemporaryDirectory(prefix="nanorheo-lammps-") as tmp:
         if problem == "lj":
-            commands = lj_commands(cells, steps, repeats=repeats)
+            every, check = rebuild or (LJ_EVERY, False)
+            commands = lj_commands(cells, steps, repeats=repeats, every=every, check=check)
         else:
             commands = np_run_commands(str(np_data_file()), steps, repeats=repeats,
                                        skin=NP_SKIN if skin is None else skin)
