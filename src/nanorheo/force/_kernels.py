@@ -1,7 +1,9 @@
 """numba kernels of pair forces: one pair form per call, parameters and cutoffs per type pair.
 
-The force loop runs over particles of a full neighbour list (:mod:`nanorheo.nlist`), so it is
-race-free and each particle's sum runs in a fixed order: forces are bit-identical for any thread
+Over a full neighbour list (:mod:`nanorheo.nlist`) each particle sums its own row; the pairs a
+``Multi`` list keeps once are added to both particles by the Newton kernels (point pairs slab
+by slab, sphere-point pairs through a pair buffer applied in one pass). Either way every
+particle's sum runs in an order fixed by the list: forces are bit-identical for any thread
 count.
 """
 
@@ -175,8 +177,9 @@ def typed_pair_forces(x, L, typeid, type_radius, start, segment, neigh, kind, pa
     epsilon = A/144) are evaluated branch-free: every listed pair is computed without a square
     root and its terms multiplied by 1 inside the cutoff, 0 outside; other forms skip pairs
     beyond the cutoff. Groups of type pairs with ``half[a, b]`` (kept once in the list) are
-    left to :func:`half_pair_forces`. Equal to :func:`pair_forces` to rounding (tests check
-    1e-12); returns the same (smallest r / (a_i + a_j), its particle)."""
+    left to :func:`half_pair_forces` and :func:`owner_colloid_pairs`. Equal to
+    :func:`pair_forces` to rounding (tests check 1e-12); returns the same (smallest
+    r / (a_i + a_j), its particle)."""
     n = x.shape[0]
     ntypes = type_radius.shape[0]
     closest = np.full(n, np.inf)
