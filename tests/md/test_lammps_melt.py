@@ -1,4 +1,4 @@
-"""The LAMMPS side of `nanorheo bench md`: the melt's list rules and the counts read from its log."""
+"""The LAMMPS side of `bench md`: the melt's list rules and the counts read from its log."""
 
 import pytest
 
