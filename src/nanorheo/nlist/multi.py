@@ -200,11 +200,12 @@ class Multi:
         t = len(ncell)
         self.half = owner | owner.T
         self.owner = owner
-        rows = np.flatnonzero(owner.any(axis=1)[typeid])
-        types = np.flatnonzero(owner.any(axis=0))
-        mine = owner[typeid[rows][:, None], types[None, :]]
-        self.owner_groups = np.stack([np.repeat(rows, mine.sum(axis=1)),
-                                      np.tile(types, len(rows))[mine.ravel()]],
+        del rows  # the search's rows: copied into neigh
+        spheres = np.flatnonzero(owner.any(axis=1)[typeid])
+        points = np.flatnonzero(owner.any(axis=0))
+        mine = owner[typeid[spheres][:, None], points[None, :]]
+        self.owner_groups = np.stack([np.repeat(spheres, mine.sum(axis=1)),
+                                      np.tile(points, len(spheres))[mine.ravel()]],
                                      axis=1).astype(np.int64)
         size = segment[self.owner_groups[:, 0], self.owner_groups[:, 1] + 1] - \
             segment[self.owner_groups[:, 0], self.owner_groups[:, 1]]
