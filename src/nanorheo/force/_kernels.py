@@ -302,6 +302,16 @@ def _image(d, length, half):
     return d - length if d > half else (d + length if d < -half else d)
 
 
+@njit(cache=True, inline="always")
+def _pair_vector(xi, yi, zi, xt, j, L):
+    """(dx, dy, dz, r^2) from particle j (positions by coordinate ``xt`` (3, N)) to (xi, yi,
+    zi), nearest image, as selects (vectorisable)."""
+    dx = _image(xi - xt[0, j], L[0], 0.5 * L[0])
+    dy = _image(yi - xt[1, j], L[1], 0.5 * L[1])
+    dz = _image(zi - xt[2, j], L[2], 0.5 * L[2])
+    return dx, dy, dz, dx * dx + dy * dy + dz * dz
+
+
 #: the pair kinds :func:`half_pair_forces` evaluates (Lennard-Jones between point particles)
 #: and the kind :func:`owner_colloid_pairs` evaluates (a sphere with a point particle); a list
 #: keeps the pairs of other kinds in both rows
@@ -311,7 +321,7 @@ OWNER_KIND = KIND_COLLOID
 
 @njit(parallel=True, cache=True, fastmath=VECTOR_MATH)
 def half_pair_forces(xt, L, typeid, start, segment, neigh, kind, params, rc2, shift, forces,
-                     energy, virial, tensor, slab_start, slab_members):
+                     energy, virial, tensor, slab_start, slab_members, width):
     """Add the Lennard-Jones pairs (a kind of :data:`NEWTON_KINDS`: LJ, or ``colloid``
     between point particles, epsilon = A/144) of the type kept once in the list (the slabs'
     members, each with the neighbours of its own type) with Newton's third law: each pair's
@@ -321,15 +331,10 @@ def half_pair_forces(xt, L, typeid, start, segment, neigh, kind, params, rc2, sh
     then its reactions are subtracted from the neighbours in list order. The slabs
     (``slab_start``, ``slab_members``: each slab's particles in index order) touch only
     themselves and the next slab, so the even slabs run in parallel, then the odd ones; every
-    particle's sum runs in an order fixed by the list, the same for any thread count."""
+    particle's sum runs in an order fixed by the list, the same for any thread count.
+    ``width``: the list's longest row (the buffers' length)."""
     slabs = slab_start.shape[0] - 1
     with_tensor = tensor.shape[0] > 0
-    xs, ys, zs = xt[0], xt[1], xt[2]
-    Lx, Ly, Lz = L[0], L[1], L[2]
-    hx, hy, hz = 0.5 * Lx, 0.5 * Ly, 0.5 * Lz
-    width = 1
-    for i in range(segment.shape[0]):
-        width = max(width, segment[i, -1])
     for colour in range(2):
         for k in prange(slabs // 2):
             s = 2 * k + colour
@@ -347,18 +352,14 @@ def half_pair_forces(xt, L, typeid, start, segment, neigh, kind, params, rc2, sh
                 s2 = params[t_i, t_i, 1] * params[t_i, t_i, 1]
                 e24 = 24.0 * eps
                 e4 = 4.0 * eps
-                xi, yi, zi = xs[i], ys[i], zs[i]
+                xi, yi, zi = xt[0, i], xt[1, i], xt[2, i]
                 fx = 0.0
                 fy = 0.0
                 fz = 0.0
                 e = 0.0
                 w = 0.0
                 for t in range(n):  # (a row function or a branch to other forms: no vectors)
-                    j = neigh[lo + t]
-                    dx = _image(xi - xs[j], Lx, hx)
-                    dy = _image(yi - ys[j], Ly, hy)
-                    dz = _image(zi - zs[j], Lz, hz)
-                    r2 = dx * dx + dy * dy + dz * dz
+                    dx, dy, dz, r2 = _pair_vector(xi, yi, zi, xt, neigh[lo + t], L)
                     inside = 1.0 if r2 < cut2 else 0.0
                     ir2 = 1.0 / r2
                     sr2 = s2 * ir2
@@ -394,7 +395,6 @@ def half_pair_forces(xt, L, typeid, start, segment, neigh, kind, params, rc2, sh
 def _row_tensor(xi, yi, zi, xt, L, neigh, lo, n, gx, gy, gz, q0):
     """The virial tensor (xx, yy, zz, xy, xz, yz) of a row whose pair forces are
     ``g*[q0:q0 + n]`` for the neighbours ``neigh[lo:lo + n]`` (the pair vectors recomputed)."""
-    hx, hy, hz = 0.5 * L[0], 0.5 * L[1], 0.5 * L[2]
     txx = 0.0
     tyy = 0.0
     tzz = 0.0
@@ -402,10 +402,7 @@ def _row_tensor(xi, yi, zi, xt, L, neigh, lo, n, gx, gy, gz, q0):
     txz = 0.0
     tyz = 0.0
     for t in range(n):
-        j = neigh[lo + t]
-        dx = _image(xi - xt[0, j], L[0], hx)
-        dy = _image(yi - xt[1, j], L[1], hy)
-        dz = _image(zi - xt[2, j], L[2], hz)
+        dx, dy, dz, _ = _pair_vector(xi, yi, zi, xt, neigh[lo + t], L)
         txx += gx[q0 + t] * dx
         tyy += gy[q0 + t] * dy
         tzz += gz[q0 + t] * dz
@@ -424,39 +421,22 @@ def _owner_group(groups, g, typeid, start, segment, first):
             first[g])
 
 
-@njit(cache=True, inline="always")
-def _owner_store(sums, g, fx, fy, fz, e, w, near):
-    """A group's sums into ``sums[g]`` (:func:`owner_colloid_pairs`)."""
-    sums[g, 0] = fx
-    sums[g, 1] = fy
-    sums[g, 2] = fz
-    sums[g, 3] = e
-    sums[g, 4] = w
-    sums[g, 11] = near
-
-
 @njit(parallel=True, cache=True, fastmath=VECTOR_MATH)
 def owner_colloid_pairs(xt, L, typeid, type_radius, start, segment, neigh, params, rc2, shift,
                         groups, first, pair_fx, pair_fy, pair_fz, sums, with_tensor):
     """The pair forces of the sphere-point groups that the list keeps once in the spheres'
     rows (``groups`` (G, 2): the sphere i and the point type b of each, in row order; group
     g's pairs at ``first[g]:first[g + 1]`` of ``pair_f*``) for LAMMPS ``colloid`` between a
-    sphere of radius a and an LJ particle (:func:`nanorheo.force.formulas.colloid_solvent`
-    written in 1/(a^2 - r^2), no square root), branch-free and vectorised. ``sums`` (G, 12):
-    each group's force (3), energy, xz virial, tensor (6, with ``with_tensor``) and smallest
-    r^2 within the cutoff, for :func:`owner_apply`."""
-    Lx, Ly, Lz = L[0], L[1], L[2]
-    hx, hy, hz = 0.5 * Lx, 0.5 * Ly, 0.5 * Lz
-    xs, ys, zs = xt[0], xt[1], xt[2]
+    sphere of radius a and an LJ particle (:func:`nanorheo.force.formulas.colloid_solvent_r2`:
+    no square root), branch-free (the compiler leaves this loop scalar). ``sums`` (G, 12): each
+    group's force (3), energy, xz virial, tensor (6, with ``with_tensor``) and smallest r^2
+    within the cutoff, for :func:`owner_apply`."""
     for g in prange(groups.shape[0]):
         i, b, ti, lo, n, q0 = _owner_group(groups, g, typeid, start, segment, first)
-        a2 = type_radius[ti] * type_radius[ti]
-        sigma3 = params[ti, b, 1] ** 3
-        c = 2.0 * a2 * type_radius[ti] * sigma3 * params[ti, b, 0] / 9.0
-        cs = c * sigma3 * sigma3 / 15.0
+        A, sigma, a = params[ti, b, 0], params[ti, b, 1], type_radius[ti]
         cut2 = rc2[ti, b]
         sh = shift[ti, b]
-        xi, yi, zi = xs[i], ys[i], zs[i]
+        xi, yi, zi = xt[0, i], xt[1, i], xt[2, i]
         fx = 0.0
         fy = 0.0
         fz = 0.0
@@ -464,22 +444,12 @@ def owner_colloid_pairs(xt, L, typeid, type_radius, start, segment, neigh, param
         w = 0.0
         near = np.inf
         for t in range(n):
-            j = neigh[lo + t]
-            dx = _image(xi - xs[j], Lx, hx)
-            dy = _image(yi - ys[j], Ly, hy)
-            dz = _image(zi - zs[j], Lz, hz)
-            r2 = dx * dx + dy * dy + dz * dz
+            dx, dy, dz, r2 = _pair_vector(xi, yi, zi, xt, neigh[lo + t], L)
             inside = 1.0 if r2 < cut2 else 0.0
             near = min(near, r2 if r2 < cut2 else np.inf)
-            iw = 1.0 / (a2 - r2)
-            iw3 = iw * iw * iw
-            iw9 = iw3 * iw3 * iw3
-            num = 5.0 * a2 * a2 * a2 + 45.0 * a2 * a2 * r2 + 63.0 * a2 * r2 * r2 \
-                + 15.0 * r2 * r2 * r2
-            dnum = 90.0 * a2 * a2 + 252.0 * a2 * r2 + 90.0 * r2 * r2  # d num / dr / r
-            e += inside * (c * iw3 - cs * num * iw9 - sh)
-            gr = inside * (cs * (dnum * iw9 + 18.0 * num * iw9 * iw) - 6.0 * c * iw3 * iw)
-            gx, gy, gz = gr * dx, gr * dy, gr * dz
+            u, gr = formulas.colloid_solvent_r2(r2, A, sigma, a)
+            e += inside * (u - sh)
+            gx, gy, gz = inside * gr * dx, inside * gr * dy, inside * gr * dz
             pair_fx[q0 + t] = gx
             pair_fy[q0 + t] = gy
             pair_fz[q0 + t] = gz
@@ -487,7 +457,12 @@ def owner_colloid_pairs(xt, L, typeid, type_radius, start, segment, neigh, param
             fy += gy
             fz += gz
             w += gx * dz
-        _owner_store(sums, g, fx, fy, fz, e, w, near)
+        sums[g, 0] = fx
+        sums[g, 1] = fy
+        sums[g, 2] = fz
+        sums[g, 3] = e
+        sums[g, 4] = w
+        sums[g, 11] = near
         if with_tensor:
             tr = _row_tensor(xi, yi, zi, xt, L, neigh, lo, n, pair_fx, pair_fy, pair_fz, q0)
             for c6 in range(6):
@@ -504,10 +479,8 @@ def owner_apply(typeid, type_radius, start, segment, neigh, groups, first, pair_
     with_tensor = tensor.shape[0] > 0
     closest, which = np.inf, -1
     for g in range(groups.shape[0]):
-        i, b = groups[g, 0], groups[g, 1]
-        lo = start[i] + segment[i, b]
-        q0 = first[g]
-        for t in range(first[g + 1] - q0):
+        i, b, ti, lo, n, q0 = _owner_group(groups, g, typeid, start, segment, first)
+        for t in range(n):
             j = neigh[lo + t]
             forces[j, 0] -= pair_fx[q0 + t]
             forces[j, 1] -= pair_fy[q0 + t]
@@ -520,7 +493,7 @@ def owner_apply(typeid, type_radius, start, segment, neigh, groups, first, pair_
         if with_tensor:
             for c6 in range(6):
                 tensor[i, c6] += sums[g, 5 + c6]
-        ratio = math.sqrt(sums[g, 11]) / (type_radius[typeid[i]] + type_radius[b])
+        ratio = math.sqrt(sums[g, 11]) / (type_radius[ti] + type_radius[b])
         if ratio < closest:
             closest, which = ratio, i
     return closest, which

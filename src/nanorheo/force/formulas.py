@@ -110,21 +110,26 @@ def colloid_colloid(r, A, sigma, a1, a2):
     return ua + ur, dua + dur
 
 
+@njit(cache=True, inline="always")
+def colloid_solvent_r2(r2, A, sigma, a):
+    """:func:`colloid_solvent` from r^2, without a square root: (U, -dU/dr / r) (the pair
+    force is the second times the pair vector). In powers of 1/(a^2 - r^2), branch-free."""
+    a2 = a * a
+    c = 2.0 * a2 * a * sigma**3 * A / 9.0
+    cs = c * sigma**6 / 15.0
+    iw = 1.0 / (a2 - r2)
+    iw3 = iw * iw * iw
+    iw9 = iw3 * iw3 * iw3
+    n = 5.0 * a2 * a2 * a2 + 45.0 * a2 * a2 * r2 + 63.0 * a2 * r2 * r2 + 15.0 * r2 * r2 * r2
+    dn = 90.0 * a2 * a2 + 252.0 * a2 * r2 + 90.0 * r2 * r2  # d n / dr / r
+    return c * iw3 - cs * n * iw9, cs * (dn * iw9 + 18.0 * n * iw9 * iw) - 6.0 * c * iw3 * iw
+
+
 @njit(cache=True)
 def colloid_solvent(r, A, sigma, a):
     """An LJ particle at distance r from the centre of a sphere of radius a (LAMMPS ``colloid``)."""
-    w = a * a - r * r
-    r2 = r * r
-    a2 = a * a
-    c = 2.0 * a**3 * sigma**3 * A / 9.0
-    n = 5.0 * a2**3 + 45.0 * a2 * a2 * r2 + 63.0 * a2 * r2 * r2 + 15.0 * r2**3
-    dn = 90.0 * a2 * a2 * r + 252.0 * a2 * r2 * r + 90.0 * r2 * r2 * r
-    s6 = sigma**6
-    w3 = w**3
-    w9 = w3**3
-    u = c / w3 - c * s6 * n / (15.0 * w9)
-    du = 6.0 * c * r / (w3 * w) - c * s6 / 15.0 * (dn / w9 + 18.0 * r * n / (w9 * w))
-    return u, du
+    u, g = colloid_solvent_r2(r * r, A, sigma, a)
+    return u, -g * r
 
 
 @njit(cache=True)

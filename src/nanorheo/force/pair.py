@@ -209,12 +209,13 @@ class Pair:
                 if not accumulate:
                     for a in (forces, energy, virial, tensor):
                         a.fill(0.0)
-            xt = np.ascontiguousarray(x.T)  # by coordinate, for the vectorised kernels
+            if len(nl.slab_members) or len(nl.owner_groups):  # the vectorised kernels
+                xt = np.ascontiguousarray(x.T)  # positions by coordinate
             if len(nl.slab_members):  # the point pairs kept once, with Newton's third law
                 _kernels.half_pair_forces(
                     xt, box.lengths, typeid, nl.start, nl.segment,
                     nl.neigh, self.kind, params, rc2, shift, forces, energy, virial, tensor,
-                    nl.slab_start, nl.slab_members)
+                    nl.slab_start, nl.slab_members, max(nl.longest_row, 1))
             if len(nl.owner_groups):  # the sphere-point pairs kept once, in the spheres' rows
                 pairs = nl.owner_first[-1]
                 pair_f = np.empty((3, pairs))

@@ -54,12 +54,13 @@ class Multi:
         #: (the pair force's kind decides: :data:`nanorheo.force._kernels.OWNER_KIND`)
         self.sphere_rows = True
         #: (T, T): the type pairs kept once (``newton``: point particles with themselves, in
-        #: the slabs; spheres with point particles, in the rows of the spheres, ``owner[a, b]``
-        #: for a sphere type a; ``owner_groups`` (G, 2) each sphere i and point type b in row
-        #: order, their pairs' offsets ``owner_first`` (G + 1,) into a pair buffer); (slabs + 1,)
-        #: starts of ``slab_members`` (each slab's particles in index order); set by a build
+        #: the slabs; spheres with point particles, in the rows of the spheres: ``owner_groups``
+        #: (G, 2) each sphere i and point type b in row order, their pairs' offsets
+        #: ``owner_first`` (G + 1,) into a pair buffer); (slabs + 1,) starts of
+        #: ``slab_members`` (each slab's particles in index order); the longest row; set by a
+        #: build
         self.half = np.zeros((0, 0), dtype=np.bool_)
-        self.owner = np.zeros((0, 0), dtype=np.bool_)
+        self.longest_row = 0
         self.owner_groups = np.zeros((0, 2), dtype=np.int64)
         self.owner_first = np.zeros(1, dtype=np.int64)
         self.slab_start = np.zeros(1, dtype=np.int64)
@@ -199,7 +200,7 @@ class Multi:
         self.start, self.neigh, self.segment = start, neigh, segment  # contiguous: faster sums
         t = len(ncell)
         self.half = owner | owner.T
-        self.owner = owner
+        self.longest_row = int(counts.max()) if len(counts) else 0
         del rows  # the search's rows: copied into neigh
         spheres = np.flatnonzero(owner.any(axis=1)[typeid])
         points = np.flatnonzero(owner.any(axis=0))
